@@ -1,0 +1,38 @@
+# The built-in SAR simulator. Every key is documented in wakeml/sim_config.py.
+name: sar
+fidelity: standard        # fast | standard | reference (see README: fidelity presets)
+grid_size: null           # internal grid points per side; null takes the preset's
+precision: null           # float32 | float64; null takes the preset's
+scene_size_m: 960.0
+output_size: 227
+fetch_m: 20000.0
+spectrum: jonswap         # jonswap | pierson_moskowitz | elfouhaily
+spreading: cos2s          # cos2s | mitsuyasu
+speckle: k                # k | gamma
+denoiser: median          # median | lee | frost
+cache_size: 64
+components:
+  jonswap: {gamma: 3.3, peak_law: textbook, clamp_to_fully_developed: false}
+  pierson_moskowitz: {}
+  elfouhaily: {}
+  cos2s: {s: 8.0}
+  mitsuyasu: {}
+  k: {looks: 1.0, nu: 10.0}
+  gamma: {looks: 1.0}
+  median: {size: 5, border: reflect}
+  lee: {size: 7, border: reflect}
+  frost: {size: 7, damping: 2.0, border: reflect}
+radar:
+  frequency_hz: 9.65e9
+  polarisation: HH
+  altitude_m: 514000.0
+  platform_velocity: 7600.0
+  resolution_az_m: 3.3
+  resolution_rg_m: 3.3
+  permittivity_real: 49.0
+  permittivity_imag: 35.5
+  min_local_incidence_deg: 15.0
+  hydrodynamic_modulation: true
+  relaxation_rate: 0.5
+  velocity_bunching: true
+  range_to_velocity_s: null

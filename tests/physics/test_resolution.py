@@ -1,0 +1,42 @@
+import math
+
+import pytest
+import torch
+
+from wakeml.physics.resolution import fwhm_to_sigma, gaussian_response_transfer, resolve_and_resample
+
+N, SPACING, M = 256, 960.0 / 256, 113
+
+
+def test_fwhm_convention():
+    assert fwhm_to_sigma(3.3) == pytest.approx(1.4014, abs=1e-4)
+    sigma = fwhm_to_sigma(3.3)
+    half = math.exp(-0.5 * (1.65 / sigma) ** 2)
+    assert half == pytest.approx(0.5)
+
+
+def test_mean_is_kept_and_constants_stay_constant():
+    field = torch.rand(2, N, N, dtype=torch.float64)
+    out = resolve_and_resample(field, SPACING, 3.3, 3.3, M)
+    assert out.shape == (2, M, M)
+    assert torch.allclose(out.mean(dim=(1, 2)), field.mean(dim=(1, 2)), rtol=1e-12)
+    flat = resolve_and_resample(torch.full((1, N, N), 2.5, dtype=torch.float64), SPACING, 3.3, 3.3, M)
+    assert torch.allclose(flat, torch.full_like(flat, 2.5))
+
+
+def test_a_sinusoid_is_attenuated_by_the_response_and_sampled_exactly():
+    extent = N * SPACING
+    cycles = 20
+    k = 2 * math.pi * cycles / extent
+    x = torch.arange(N, dtype=torch.float64)[:, None] * SPACING
+    field = (1.0 + 0.5 * torch.cos(k * x)).expand(N, N)[None]
+    out = resolve_and_resample(field, SPACING, 10.0, 3.3, M)
+    x_out = torch.arange(M, dtype=torch.float64)[:, None] * (extent / M)
+    gain = float(gaussian_response_transfer(torch.tensor(k, dtype=torch.float64), 10.0))
+    expected = (1.0 + 0.5 * gain * torch.cos(k * x_out)).expand(M, M)
+    assert torch.allclose(out[0], expected, atol=1e-10)
+
+
+def test_output_larger_than_grid_is_refused():
+    with pytest.raises(ValueError, match="exceeds"):
+        resolve_and_resample(torch.zeros(1, 32, 32), 1.0, 3.3, 3.3, 64)

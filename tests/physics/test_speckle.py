@@ -1,0 +1,81 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+from scipy.integrate import quad
+
+from wakeml.physics import speckle
+
+# physics.md §8.7 (mu = 1): (L, nu) -> (E I^2, Var I, E I^3)
+TABLE = {
+    (1, 1): (4.0, 3.0, 36.0),
+    (1, 4): (2.5, 1.5, 11.25),
+    (1, 10): (2.2, 1.2, 7.92),
+    (4, 4): (1.5625, 0.5625, 3.5156),
+    (4, 10): (1.375, 0.375, 2.475),
+}
+
+
+@pytest.mark.parametrize(("looks", "nu"), list(TABLE))
+def test_k_moments_formula(looks, nu):
+    second, variance, third = TABLE[(looks, nu)]
+    assert speckle.k_distribution_moment(2, looks, nu) == pytest.approx(second, rel=1e-4)
+    assert speckle.k_noise_cv2(looks, nu) == pytest.approx(variance, rel=1e-4)
+    assert speckle.k_distribution_moment(3, looks, nu) == pytest.approx(third, rel=1e-4)
+
+
+@pytest.mark.parametrize(("looks", "nu"), [(1, 1), (1, 4), (4, 10)])
+def test_k_samples_match_the_moments(looks, nu):
+    model = speckle.KSpeckle(looks=looks, nu=nu)
+    ones = torch.ones(1, 1000, 1000, dtype=torch.float64)
+    sample = model(ones, [torch.Generator().manual_seed(7)])
+    second, _, _ = TABLE[(looks, nu)]
+    assert float(sample.mean()) == pytest.approx(1.0, abs=0.01)
+    # Monte Carlo tolerance: about 5 standard errors of the second moment.
+    fourth = speckle.k_distribution_moment(4, looks, nu)
+    tolerance = 5.0 * math.sqrt((fourth - second**2) / sample.numel())
+    assert float(sample.pow(2).mean()) == pytest.approx(second, abs=tolerance)
+
+
+@pytest.mark.parametrize(("looks", "nu"), [(1.0, 1.0), (1.0, 4.5), (3.0, 2.0)])
+def test_k_pdf_integrates_to_one_with_unit_mean(looks, nu):
+    total = quad(lambda i: float(speckle.k_distribution_pdf(np.array(i), looks, nu)), 0, np.inf, limit=200)[0]
+    mean = quad(
+        lambda i: i * float(speckle.k_distribution_pdf(np.array(i), looks, nu)), 0, np.inf, limit=200
+    )[0]
+    assert total == pytest.approx(1.0, abs=1e-5)
+    assert mean == pytest.approx(1.0, abs=1e-5)
+
+
+def test_noisy_mean_equals_the_noise_free_mean():
+    intensity = torch.linspace(0.1, 3.0, 400, dtype=torch.float64).reshape(1, 20, 20).repeat(1, 50, 50)
+    sample = speckle.KSpeckle()(intensity, [torch.Generator().manual_seed(1)])
+    ratio = sample / intensity
+    assert float(ratio.mean()) == pytest.approx(1.0, abs=0.01)
+    assert float(sample.mean() / intensity.mean()) == pytest.approx(1.0, abs=0.01)
+
+
+def test_gamma_speckle_and_small_shape_boost():
+    ones = torch.ones(1, 800, 800, dtype=torch.float64)
+    sample = speckle.GammaSpeckle(looks=4)(ones, [torch.Generator().manual_seed(2)])
+    assert float(sample.var()) == pytest.approx(0.25, rel=0.02)
+    small = speckle.sample_unit_gamma((400_000,), 0.3, torch.Generator().manual_seed(3), "cpu")
+    assert float(small.mean()) == pytest.approx(1.0, abs=0.02)
+    assert float(small.var()) == pytest.approx(1 / 0.3, rel=0.05)
+    assert (small > 0).all()
+
+
+def test_log_speckle_moments():
+    for looks, (mean, variance) in ((1, (-0.57722, 1.64493)), (4, (-0.13018, 0.28382))):
+        m, v = speckle.log_speckle_moments(looks)
+        assert m == pytest.approx(mean, abs=1e-5) and v == pytest.approx(variance, abs=1e-5)
+
+
+def test_speckle_is_reproducible_per_generator_and_keeps_dtype():
+    image = torch.ones(2, 8, 8, dtype=torch.float32)
+    a = speckle.KSpeckle()(image, [torch.Generator().manual_seed(s) for s in (1, 2)])
+    b = speckle.KSpeckle()(image, [torch.Generator().manual_seed(s) for s in (1, 2)])
+    assert a.dtype == torch.float32 and torch.equal(a, b) and not torch.equal(a[0], a[1])
+    with pytest.raises(ValueError, match="generators"):
+        speckle.KSpeckle()(image, [torch.Generator()])

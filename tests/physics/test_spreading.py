@@ -1,0 +1,56 @@
+import math
+
+import pytest
+import torch
+from scipy.integrate import quad
+
+from wakeml.physics import spreading
+
+# physics.md §8.1
+C_OF_S = {1: 0.318310, 2: 0.424413, 4: 0.582052, 8: 0.810441, 16: 1.137228, 50: 1.999704}
+
+
+@pytest.mark.parametrize("s", list(C_OF_S))
+def test_cos2s_normalisation(s):
+    assert float(spreading.cos2s_normalisation(float(s))) == pytest.approx(C_OF_S[s], abs=1e-6)
+
+
+def test_normalisation_survives_large_s_in_float32():
+    c = spreading.cos2s_normalisation(torch.tensor(400.0, dtype=torch.float32))
+    assert torch.isfinite(c) and float(c) == pytest.approx(math.sqrt(400.0 / (4.0 * math.pi)), rel=2e-3)
+
+
+def _integral(model, k: float, k_peak: float = 0.5, wind: float = 6.0) -> float:
+    def d(phi: float) -> float:
+        t = torch.tensor(phi, dtype=torch.float64)
+        return float(model(t, torch.tensor(k, dtype=torch.float64), torch.tensor(k_peak), torch.tensor(wind)))
+
+    # Small s makes a cusp at phi = +-pi: integrate over (-pi, pi) with its ends as breakpoints.
+    return quad(d, -math.pi, math.pi, limit=400, epsabs=1e-10)[0]
+
+
+@pytest.mark.parametrize("s", [1.0, 8.0, 50.0])
+def test_cos2s_integrates_to_one(s):
+    assert _integral(spreading.Cos2s(s), 1.0) == pytest.approx(1.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("k", [0.1, 0.5, 2.0, 200.0])
+def test_mitsuyasu_integrates_to_one(k):
+    assert _integral(spreading.Mitsuyasu(), k) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_cos2s_uses_the_half_angle():
+    d = spreading.cos2s_spreading(torch.tensor([0.0, math.pi / 2, math.pi]), 8.0)
+    assert float(d[1] / d[0]) == pytest.approx(2.0**-8, rel=1e-5)
+    assert float(d[2]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_mitsuyasu_s_max_reference_values():
+    from wakeml.physics.spectra import Jonswap
+
+    model = Jonswap(peak_law="hasselmann")
+    fetch = torch.tensor(2e4, dtype=torch.float64)
+    for wind, s_max in ((3.0, 19.2), (6.0, 6.1)):
+        u = torch.tensor(wind, dtype=torch.float64)
+        k_p = model.peak_wavenumber(u, fetch)
+        assert float(spreading.mitsuyasu_spreading_parameter(k_p, k_p, u)) == pytest.approx(s_max, abs=0.1)

@@ -1,0 +1,97 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from wakeml.cli import main
+
+SMALL = ["sim.scene_size_m=240", "sim.grid_size=96", "sim.output_size=57"]
+NPZ_KEYS = {
+    "sea_elevation",
+    "wake_elevation",
+    "grid_spacing_m",
+    "nrcs",
+    "intensity",
+    "noisy_intensity",
+    "denoised_intensity",
+    "image",
+    "noisy",
+    "denoised",
+    "pixel_spacing_m",
+    "params",
+}
+
+
+def test_simulate_from_the_real_command_line(tmp_path):
+    out, png = tmp_path / "scene.npz", tmp_path / "scene.png"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "wakeml",
+            "simulate",
+            *SMALL,
+            "scene.wind_speed=6",
+            f"out={out}",
+            f"png={png}",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    with np.load(out) as data:
+        assert set(data.files) == NPZ_KEYS
+        params = json.loads(str(data["params"]))
+        assert params["scene"]["wind_speed"] == 6.0 and params["sim"]["grid_size"] == 96
+        assert data["image"].shape == (57, 57) and data["sea_elevation"].shape == (96, 96)
+        assert float(data["grid_spacing_m"]) == pytest.approx(2.5)
+        assert not data["wake_elevation"].any()
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_output_matches_the_python_api(tmp_path):
+    import torch
+
+    from wakeml import Scene, simulate
+
+    out = tmp_path / "s.npz"
+    assert main(["simulate", *SMALL, "scene.seed=9", "scene.incidence=45", f"out={out}"]) == 0
+    api = simulate(
+        Scene(seed=9, incidence=45.0, ship_speed=8.0, heading=45.0),
+        sim=dict(scene_size_m=240.0, grid_size=96, output_size=57),
+    )
+    with np.load(out) as data:
+        for name in ("nrcs", "image", "noisy", "denoised"):
+            assert torch.equal(torch.from_numpy(data[name]), api[name][0]), name
+
+
+def test_outputs_override_writes_only_those_layers(tmp_path):
+    out = tmp_path / "s.npz"
+    assert main(["simulate", *SMALL, "outputs=[image]", f"out={out}"]) == 0
+    with np.load(out) as data:
+        assert set(data.files) == {"image", "grid_spacing_m", "pixel_spacing_m", "params"}
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("scene.wind_speed=50", "scene.wind_speed = 50 m/s is outside its valid range [1, 20] m/s"),
+        ("scene.incidence=70", "scene.incidence"),
+        ("scene.ship=ferry", "scene.ship = 'ferry' is not one of"),
+        ("scene.colour=red", "Could not override 'scene.colour'"),
+        ("sim.fidelity=best", "sim.fidelity = 'best' is not one of: fast, standard, reference"),
+        ("outputs=[pictures]", "unknown output(s) ['pictures']"),
+    ],
+)
+def test_bad_overrides_exit_2_with_the_reason(override, message, capsys, tmp_path):
+    assert main(["simulate", *SMALL, override, f"out={tmp_path / 'x.npz'}"]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_usage_and_unknown_verb(capsys):
+    assert main([]) == 0 and "simulate" in capsys.readouterr().out
+    assert main(["train"]) == 2 and "unknown verb" in capsys.readouterr().err

@@ -1,0 +1,223 @@
+import math
+
+import pytest
+import torch
+
+from wakeml import LAYERS, SarSimulator, Scene, SimConfig, simulate
+from wakeml.errors import ParameterError
+from wakeml.sim_config import FIDELITY_PRESETS
+
+from .conftest import SMALL_SIM
+
+
+def test_every_layer_with_its_shape_and_spacings(small_sim):
+    out = simulate(Scene(seed=1), sim=small_sim)
+    n, m = small_sim["grid_size"], small_sim["output_size"]
+    for name in ("sea_elevation", "wake_elevation", "nrcs"):
+        assert out[name].shape == (1, n, n)
+    for name in ("intensity", "noisy_intensity", "denoised_intensity", "image", "noisy", "denoised"):
+        assert out[name].shape == (1, m, m)
+    assert float(out["grid_spacing_m"]) == pytest.approx(240 / 96)
+    assert float(out["pixel_spacing_m"]) == pytest.approx(240 / 57)
+    assert set(LAYERS) <= set(out)
+
+
+def test_default_output_grid_is_the_seeds():
+    config = SimConfig()
+    assert config.output_size == 227 and config.pixel_spacing_m == pytest.approx(4.229, abs=1e-3)
+    assert config.grid_spacing_m < 3.3
+
+
+def test_intensity_is_relative_to_the_mean_sea_return(small_sim):
+    out = simulate(Scene(seed=2), outputs=["nrcs", "intensity"], sim=small_sim)
+    assert float(out["intensity"].mean()) == pytest.approx(1.0, rel=1e-3)
+    assert float(out["reference_nrcs"][0]) == pytest.approx(float(out["nrcs"].mean()), rel=1e-6)
+    # So eq. (2) compresses the bright part logarithmically, as the seed intends.
+    assert 0.1 < float((out["intensity"] > 1).float().mean()) < 0.9
+
+
+def test_images_are_normalised(small_sim):
+    out = simulate(Scene(seed=3), outputs=["image", "noisy", "denoised"], sim=small_sim)
+    for name in ("image", "noisy", "denoised"):
+        assert float(out[name].amax()) == pytest.approx(1.0) and float(out[name].amin()) >= 0.0
+
+
+def _mean_nrcs(sim, **scene):
+    out = simulate([Scene(seed=s, **scene) for s in range(3)], outputs=["nrcs"], sim=sim)
+    return float(out["nrcs"].mean())
+
+
+def test_mean_nrcs_falls_with_incidence_and_rises_with_wind(small_sim):
+    levels = [_mean_nrcs(small_sim, incidence=i, wind_speed=6.0, wind_dir=90.0) for i in (20.0, 32.5, 45.0)]
+    assert levels[0] > levels[1] > levels[2]
+    for incidence in (20.0, 45.0):
+        assert _mean_nrcs(small_sim, incidence=incidence, wind_speed=6.0, wind_dir=90.0) > _mean_nrcs(
+            small_sim, incidence=incidence, wind_speed=3.0, wind_dir=90.0
+        )
+
+
+def test_upwind_is_brighter_than_crosswind(small_sim):
+    # Wind along the look direction (+y) against wind along azimuth: Bragg waves exist mostly along the wind.
+    assert _mean_nrcs(small_sim, wind_dir=90.0) > 10 * _mean_nrcs(small_sim, wind_dir=0.0)
+
+
+def test_zero_range_to_velocity_gives_no_bunching(small_sim):
+    scene = Scene(seed=4, wind_speed=6.0)
+    zero = simulate(scene, outputs=["intensity"], sim={**small_sim, "radar": {"range_to_velocity_s": 0.0}})
+    off = simulate(scene, outputs=["intensity"], sim={**small_sim, "radar": {"velocity_bunching": False}})
+    on = simulate(scene, outputs=["intensity"], sim=small_sim)
+    assert torch.equal(zero["intensity"], off["intensity"])
+    assert not torch.allclose(on["intensity"], off["intensity"], rtol=0.05)
+
+
+def test_range_to_velocity_follows_incidence(small_sim):
+    out = simulate([Scene(incidence=i) for i in (20.0, 32.5, 45.0)], outputs=["intensity"], sim=small_sim)
+    assert out["range_to_velocity_s"].tolist() == pytest.approx([71.97, 80.19, 95.65], abs=0.01)
+
+
+def test_same_seed_is_bitwise_identical_and_another_seed_differs(small_sim):
+    a = SarSimulator(small_sim).simulate(Scene(seed=11))
+    b = SarSimulator(small_sim).simulate(Scene(seed=11))
+    c = SarSimulator(small_sim).simulate(Scene(seed=12))
+    for name in LAYERS:
+        assert torch.equal(a[name], b[name]), name
+    assert not torch.allclose(a["sea_elevation"], c["sea_elevation"])
+    assert not torch.allclose(a["noisy"], c["noisy"])
+
+
+def test_cached_spectra_give_the_same_scenes(small_sim):
+    simulator = SarSimulator(small_sim)
+    first = simulator.simulate(Scene(seed=5, wind_speed=6.0))
+    simulator.simulate(Scene(seed=6, wind_speed=6.0))
+    again = simulator.simulate(Scene(seed=5, wind_speed=6.0))
+    uncached = SarSimulator({**small_sim, "cache_size": 0}).simulate(Scene(seed=5, wind_speed=6.0))
+    for name in ("sea_elevation", "image", "noisy", "denoised"):
+        assert torch.equal(first[name], again[name]) and torch.equal(first[name], uncached[name])
+
+
+def test_a_batch_equals_single_calls(small_sim):
+    scenes = [
+        Scene(seed=1, wind_speed=3.0, wind_dir=0.0, incidence=20.0),
+        Scene(seed=2, wind_speed=6.0, wind_dir=135.0, incidence=32.5),
+        Scene(seed=3, wind_speed=9.0, wind_dir=270.0, incidence=45.0),
+    ]
+    simulator = SarSimulator(small_sim)
+    batch = simulator.simulate(scenes)
+    for i, scene in enumerate(scenes):
+        single = simulator.simulate(scene)
+        for name in LAYERS:
+            assert torch.allclose(batch[name][i], single[name][0], rtol=1e-5, atol=1e-7), (name, i)
+
+
+def test_noise_free_requests_never_call_the_speckle_model(small_sim, monkeypatch):
+    simulator = SarSimulator(small_sim)
+    calls = []
+
+    class Spy:
+        noise_cv2 = 1.0
+
+        def __call__(self, intensity, generators):
+            calls.append(len(generators))
+            return intensity
+
+    monkeypatch.setattr(simulator, "speckle", Spy())
+    plan = simulator.plan(["image", "intensity"])
+    assert "speckle" not in plan.stages and "denoise" not in plan.stages
+    simulator.simulate(Scene(), outputs=["image", "intensity", "nrcs", "sea_elevation"])
+    assert calls == []
+    simulator.simulate(Scene(), outputs=["noisy", "denoised"])
+    assert calls == [1]  # the two variants share one speckle draw and one noise-free simulation
+
+
+def test_plan_computes_only_the_sea_fields_it_needs(small_sim):
+    simulator = SarSimulator(small_sim)
+    assert simulator.plan(["sea_elevation"]).sea_fields == ("elevation",)
+    assert simulator.plan(["sea_elevation"]).stages == ("sea",)
+    assert simulator.plan(["nrcs"]).sea_fields == ("slope_x", "slope_y", "hydrodynamic", "radial_velocity")
+    no_motion = SarSimulator(
+        {**small_sim, "radar": {"velocity_bunching": False, "hydrodynamic_modulation": False}}
+    )
+    assert no_motion.plan(["image"]).sea_fields == ("slope_x", "slope_y")
+    assert "radial_velocity" in simulator.plan(["image"]).sea_fields
+    assert simulator.plan(["wake_elevation"]).stages == ()
+    low, high = simulator.plan().band
+    assert low == pytest.approx(math.pi / 240.0) and high == pytest.approx(math.pi / 2.5)
+    with pytest.raises(ParameterError, match="unknown output"):
+        simulator.plan(["picture"])
+
+
+def test_noisy_and_denoised_variants_share_one_noise_free_scene(small_sim):
+    simulator = SarSimulator(small_sim)
+    all_layers = simulator.simulate(Scene(seed=8))
+    clean_only = simulator.simulate(Scene(seed=8), outputs=["image"])
+    noisy_only = simulator.simulate(Scene(seed=8), outputs=["noisy"])
+    assert torch.equal(all_layers["image"], clean_only["image"])
+    assert torch.equal(all_layers["noisy"], noisy_only["noisy"])
+    assert torch.equal(all_layers["nrcs"], simulator.simulate(Scene(seed=8), outputs=["nrcs"])["nrcs"])
+
+
+def test_sea_elevation_variance_matches_its_spectrum(small_sim):
+    simulator = SarSimulator({**small_sim, "precision": "float64"})
+    scene = Scene(wind_speed=6.0)
+    target = float(simulator.directional_spectrum(scene).sum()) * simulator.dk**2
+    out = simulator.simulate([Scene(seed=s, wind_speed=6.0) for s in range(40)], outputs=["sea_elevation"])
+    assert float(out["sea_elevation"].pow(2).mean()) == pytest.approx(target, rel=0.05)
+
+
+def test_ships_are_refused_until_wakes_exist(small_sim):
+    with pytest.raises(ParameterError, match="ship wakes are not simulated yet"):
+        simulate(Scene(ship="tanker_i", ship_speed=7.0), sim=small_sim)
+
+
+def test_fidelity_presets():
+    assert FIDELITY_PRESETS["reference"].precision == "float64"
+    assert SimConfig(fidelity="reference").dtype == torch.float64
+    assert SimConfig(fidelity="fast").dtype == torch.float32
+    sizes = [SimConfig(fidelity=f).resolved_grid_size for f in ("fast", "standard", "reference")]
+    assert sizes == sorted(sizes) and all(960.0 / s < 3.3 for s in sizes)
+
+
+@pytest.mark.parametrize(
+    ("values", "fragment"),
+    [
+        ({"fidelity": "ultra"}, "sim.fidelity = 'ultra' is not one of: fast, standard, reference"),
+        ({"grid_size": 256}, "coarser than the 3.3 m resolution"),
+        ({"spectrum": "foo"}, "sim.spectrum = 'foo' is not one of"),
+        ({"colour": 1}, "unknown key(s) ['sim.colour']"),
+        ({"radar": {"polarisation": "HV"}}, "sim.radar.polarisation = 'HV' is not one of: HH, VV"),
+        ({"fetch_m": 10.0}, "sim.fetch_m = 10.0 m is outside its valid range"),
+        ({"components": {"cos2s": {"width": 3}}}, "sim.components.cos2s"),
+    ],
+)
+def test_bad_sim_settings_fail_clearly(values, fragment):
+    with pytest.raises(ParameterError) as error:
+        SarSimulator(values)
+    assert fragment in str(error.value)
+
+
+@pytest.mark.parametrize("spectrum", ["jonswap", "pierson_moskowitz", "elfouhaily"])
+@pytest.mark.parametrize("spreading", ["cos2s", "mitsuyasu"])
+def test_every_spectrum_and_spreading_simulates(small_sim, spectrum, spreading):
+    out = simulate(
+        Scene(seed=1), outputs=["image"], sim={**small_sim, "spectrum": spectrum, "spreading": spreading}
+    )
+    assert torch.isfinite(out["image"]).all()
+
+
+@pytest.mark.parametrize("speckle", ["k", "gamma"])
+@pytest.mark.parametrize("denoiser", ["median", "lee", "frost"])
+def test_every_speckle_and_denoiser_simulates(small_sim, speckle, denoiser):
+    out = simulate(
+        Scene(seed=1), outputs=["denoised"], sim={**small_sim, "speckle": speckle, "denoiser": denoiser}
+    )
+    assert torch.isfinite(out["denoised"]).all()
+
+
+def test_vv_is_brighter_than_hh_at_45_degrees(small_sim):
+    hh = _mean_nrcs(small_sim, incidence=45.0)
+    vv = _mean_nrcs({**small_sim, "radar": {"polarisation": "VV"}}, incidence=45.0)
+    assert 4.0 < vv / hh < 9.0
+
+
+def test_small_sim_is_used_by_the_suite():
+    assert SMALL_SIM["scene_size_m"] / SMALL_SIM["grid_size"] < 3.3

@@ -1,0 +1,47 @@
+"""``python -m wakeml VERB [overrides]``: one CLI, verbs over Hydra configs."""
+
+import sys
+from collections.abc import Callable, Sequence
+
+from wakeml.errors import ParameterError
+
+USAGE = """usage: python -m wakeml VERB [key=value ...]
+
+verbs:
+  simulate   simulate one scene; writes out=scene.npz (and png=FILE)
+  bench      time the simulator per fidelity preset against its FFT floor
+
+Overrides are Hydra's, e.g. scene.wind_speed=6 sim.fidelity=reference png=scene.png.
+"""
+
+
+def _simulate(overrides: list[str]) -> int:
+    from wakeml.commands.simulate import run
+
+    return run(overrides)
+
+
+def _bench(overrides: list[str]) -> int:
+    from wakeml.bench import run
+
+    return run(overrides)
+
+
+VERBS: dict[str, Callable[[list[str]], int]] = {"simulate": _simulate, "bench": _bench}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one verb; bad parameters exit with status 2 and a one-line reason."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return 0
+    verb, overrides = args[0], args[1:]
+    if verb not in VERBS:
+        print(f"wakeml: unknown verb {verb!r}; verbs: {', '.join(VERBS)}", file=sys.stderr)
+        return 2
+    try:
+        return VERBS[verb](overrides)
+    except ParameterError as error:
+        print(f"wakeml {verb}: {error}", file=sys.stderr)
+        return 2

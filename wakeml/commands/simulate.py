@@ -1,0 +1,44 @@
+"""``python -m wakeml simulate``: one scene, every layer, to ``.npz`` (and a picture)."""
+
+from pathlib import Path
+
+from wakeml import __version__
+from wakeml.config import compose_config, to_container
+from wakeml.io import plot_layers, scene_arrays, write_npz
+from wakeml.scene import Scene
+from wakeml.sim_config import SimConfig
+from wakeml.simulator import get_simulator
+
+
+def run(overrides: list[str]) -> int:
+    """Compose ``simulate.yaml`` with ``overrides``, simulate, write; returns the exit status."""
+    cfg = to_container(compose_config("simulate", overrides))
+    scene = Scene.from_mapping(cfg["scene"])
+    sim = SimConfig.from_mapping(cfg["sim"])
+    simulator = get_simulator(sim, cfg["device"])
+    outputs = cfg["outputs"]
+    plan = simulator.plan(outputs)
+    layers = simulator.simulate(scene, plan.outputs)
+    params = {
+        "wakeml_version": __version__,
+        "scene": scene.to_dict(),
+        "sim": sim.to_dict(),
+        "plan": {
+            "outputs": list(plan.outputs),
+            "stages": list(plan.stages),
+            "sea_fields": list(plan.sea_fields),
+            "band_rad_per_m": list(plan.band),
+            "grid_size": plan.grid_size,
+        },
+        "range_to_velocity_s": float(layers["range_to_velocity_s"][0]),
+    }
+    if "reference_nrcs" in layers:
+        params["reference_nrcs"] = float(layers["reference_nrcs"][0])
+    arrays = scene_arrays(layers, 0, params)
+    out = write_npz(Path(cfg["out"]), arrays)
+    print(f"wrote {out} ({', '.join(k for k in arrays if k != 'params')})")
+    if cfg["png"]:
+        title = ", ".join(f"{k}={v}" for k, v in scene.to_dict().items())
+        picture = plot_layers(arrays, cfg["png"], title=title)
+        print(f"wrote {picture}")
+    return 0

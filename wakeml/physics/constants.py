@@ -1,0 +1,16 @@
+"""Physical constants [SI]."""
+
+GRAVITY = 9.81
+"""Gravitational acceleration g [m s^-2]."""
+
+WATER_DENSITY = 1025.0
+"""Sea-water density rho_w [kg m^-3]."""
+
+SURFACE_TENSION = 0.074
+"""Air-sea surface tension tau [N m^-1]."""
+
+SPEED_OF_LIGHT = 299_792_458.0
+"""Speed of light in vacuum c [m s^-1]."""
+
+SEAWATER_PERMITTIVITY_X_BAND = complex(49.0, 35.5)
+"""Relative permittivity of sea water at X band (physics.md R5)."""

@@ -1,0 +1,208 @@
+"""Speckle filters on (B, H, W) intensity images (physics.md §6-7).
+
+Border modes use scipy.ndimage's names: ``reflect`` repeats the edge pixel
+(d c b a | a b c d), ``mirror`` does not (d c b | a b c d), ``nearest``
+replicates it, ``wrap`` is periodic and ``constant`` pads with zeros.
+"""
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Literal, Protocol, runtime_checkable
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+BorderMode = Literal["reflect", "mirror", "nearest", "wrap", "constant"]
+
+
+@runtime_checkable
+class Denoiser(Protocol):
+    """What the simulator needs from a denoiser."""
+
+    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
+        """Denoised (B, H, W) intensity; ``noise_cv2`` is the speckle's squared coefficient of variation."""
+        ...
+
+
+def _border_index(n: int, radius: int, mode: BorderMode, device: torch.device) -> Tensor:
+    i = torch.arange(-radius, n + radius, device=device)
+    if mode == "reflect":
+        period = 2 * n
+        i = i.remainder(period)
+        return torch.where(i < n, i, period - 1 - i)
+    if mode == "mirror" and n > 1:
+        period = 2 * n - 2
+        i = i.remainder(period)
+        return torch.where(i < n, i, period - i)
+    if mode in ("nearest", "mirror"):  # mirror of a single row is that row
+        return i.clamp(0, n - 1)
+    if mode == "wrap":
+        return i.remainder(n)
+    raise ValueError(f"border mode {mode!r} is not one of reflect, mirror, nearest, wrap, constant")
+
+
+def pad_image(image: Tensor, radius: int, mode: BorderMode) -> Tensor:
+    """Pad the last two dims of ``image`` by ``radius`` with a scipy.ndimage border mode."""
+    if mode == "constant":
+        return F.pad(image, (radius, radius, radius, radius))
+    rows = _border_index(image.shape[-2], radius, mode, image.device)
+    cols = _border_index(image.shape[-1], radius, mode, image.device)
+    return image.index_select(-2, rows).index_select(-1, cols)
+
+
+def _check_size(size: int) -> int:
+    if size < 1 or size % 2 == 0:
+        raise ValueError(f"filter size must be a positive odd number of pixels, got {size}")
+    return size // 2
+
+
+def _batcher_network(n: int) -> list[tuple[int, int]]:
+    """Comparators (i, j), i < j, of Batcher's odd-even merge sort of n = 2^m wires."""
+    pairs = []
+    p = 1
+    while p < n:
+        k = p
+        while k >= 1:
+            for j in range(k % p, n - k, 2 * k):
+                for i in range(min(k, n - j - k)):
+                    if (i + j) // (2 * p) == (i + j + k) // (2 * p):
+                        pairs.append((i + j, i + j + k))
+            k //= 2
+        p *= 2
+    return pairs
+
+
+@functools.cache
+def _median_network(count: int) -> tuple[int, int, tuple[tuple[int, int], ...]]:
+    """A selection network for the median of ``count`` (odd) values.
+
+    The values are padded to a power of two with -inf below and +inf above so
+    that the median lands on a known wire; comparators that cannot reach that
+    wire are pruned.
+
+    Returns:
+        (number of -inf pads, total wires, comparators).
+    """
+    wires = 1 << (count - 1).bit_length()
+    below = (wires - count) // 2
+    target = below + count // 2
+    needed, kept = {target}, []
+    for a, b in reversed(_batcher_network(wires)):
+        if a in needed or b in needed:
+            kept.append((a, b))
+            needed |= {a, b}
+    return below, wires, tuple(reversed(kept))
+
+
+def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect") -> Tensor:
+    """size x size median (D0); equals ``scipy.ndimage.median_filter(size=size, mode=mode)``.
+
+    Runs a pruned sorting network of elementwise min/max over the window's
+    shifted planes, which is several times faster than sorting every window.
+    """
+    radius = _check_size(size)
+    padded = pad_image(image, radius, mode)
+    height, width = image.shape[-2:]
+    planes: list[Tensor | float] = [
+        padded[..., i : i + height, j : j + width] for i in range(size) for j in range(size)
+    ]
+    below, wires, network = _median_network(size * size)
+    planes = [-math.inf] * below + planes + [math.inf] * (wires - below - size * size)
+    for a, b in network:
+        low, high = planes[a], planes[b]
+        if isinstance(low, float) and isinstance(high, float):
+            planes[a], planes[b] = min(low, high), max(low, high)
+        elif isinstance(low, float):
+            # A pad against data: -inf stays below it; +inf swaps above it.
+            if low > 0:
+                planes[a], planes[b] = high, low
+        elif isinstance(high, float):
+            if high < 0:
+                planes[a], planes[b] = high, low
+        else:
+            planes[a], planes[b] = torch.minimum(low, high), torch.maximum(low, high)
+    middle = planes[below + size * size // 2]
+    assert isinstance(middle, Tensor)
+    return middle.contiguous()
+
+
+def local_mean_and_variance(image: Tensor, size: int, mode: BorderMode = "reflect") -> tuple[Tensor, Tensor]:
+    """Mean and (population) variance over the size x size window around each pixel."""
+    radius = _check_size(size)
+    stacked = torch.stack((image, image * image), dim=-3)
+    padded = pad_image(stacked, radius, mode)
+    lead = padded.shape[:-3]
+    pooled = F.avg_pool2d(padded.reshape(-1, 2, *padded.shape[-2:]), size, stride=1)
+    pooled = pooled.reshape(*lead, 2, *image.shape[-2:])
+    mean, mean_sq = pooled[..., 0, :, :], pooled[..., 1, :, :]
+    return mean, (mean_sq - mean * mean).clamp_min(0.0)
+
+
+def lee_filter(image: Tensor, noise_cv2: float, size: int = 7, mode: BorderMode = "reflect") -> Tensor:
+    """Lee (1980) MMSE filter for multiplicative noise (D2).
+
+    R = m + W (I - m), W = var_x / (var_x + m^2 C_u^2),
+    var_x = (S^2 - m^2 C_u^2) / (1 + C_u^2) clipped >= 0, C_u^2 = ``noise_cv2``.
+    """
+    mean, variance = local_mean_and_variance(image, size, mode)
+    noise_var = mean * mean * noise_cv2
+    signal_var = ((variance - noise_var) / (1.0 + noise_cv2)).clamp_min(0.0)
+    denominator = signal_var + noise_var
+    weight = torch.where(denominator > 0, signal_var / denominator.clamp_min(1e-30), torch.zeros_like(mean))
+    return mean + weight * (image - mean)
+
+
+def frost_filter(image: Tensor, size: int = 7, damping: float = 2.0, mode: BorderMode = "reflect") -> Tensor:
+    """Frost (1982) adaptive filter (D5): R = sum m_j I_j / sum m_j, m_j = exp(-K C_i^2 |t_j|).
+
+    C_i = S / m is the local coefficient of variation and |t_j| the distance
+    to the centre [pixels]; strong local variation (an edge) shrinks the kernel.
+    """
+    radius = _check_size(size)
+    mean, variance = local_mean_and_variance(image, size, mode)
+    cv2 = variance / (mean * mean).clamp_min(1e-30)
+    offsets = torch.arange(-radius, radius + 1, device=image.device, dtype=image.dtype)
+    distance = torch.sqrt(offsets[:, None] ** 2 + offsets[None, :] ** 2).reshape(-1)
+    windows = pad_image(image, radius, mode).unfold(-2, size, 1).unfold(-2, size, 1)
+    windows = windows.reshape(*image.shape, size * size)
+    weights = torch.exp(-damping * cv2[..., None] * distance)
+    return (weights * windows).sum(-1) / weights.sum(-1)
+
+
+@dataclass(frozen=True)
+class Median:
+    """The seed's 5 x 5 median filter (D0)."""
+
+    size: int = 5
+    border: BorderMode = "reflect"
+
+    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
+        return median_filter(noisy, self.size, self.border)
+
+
+@dataclass(frozen=True)
+class Lee:
+    """Lee MMSE filter (D2) with the noise level taken from the speckle model."""
+
+    size: int = 7
+    border: BorderMode = "reflect"
+
+    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
+        return lee_filter(noisy, noise_cv2, self.size, self.border)
+
+
+@dataclass(frozen=True)
+class Frost:
+    """Frost adaptive filter (D5)."""
+
+    size: int = 7
+    damping: float = 2.0
+    border: BorderMode = "reflect"
+
+    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
+        return frost_filter(noisy, self.size, self.damping, self.border)
+
+
+__all__ = ["Denoiser", "Frost", "Lee", "Median", "frost_filter", "lee_filter", "median_filter", "pad_image"]

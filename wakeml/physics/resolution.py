@@ -1,0 +1,58 @@
+"""The SAR impulse response and the resampling to the output grid (physics.md §4.5)."""
+
+import math
+
+import torch
+from torch import Tensor
+
+
+def fwhm_to_sigma(fwhm: float) -> float:
+    """Standard deviation of a Gaussian of full width at half maximum ``fwhm`` (same unit)."""
+    return fwhm / (2.0 * math.sqrt(2.0 * math.log(2.0)))
+
+
+def gaussian_response_transfer(k: Tensor, fwhm: float) -> Tensor:
+    """Fourier transform of a unit-area Gaussian impulse response: exp(-sigma^2 k^2 / 2).
+
+    Args:
+        k: wavenumber [rad/m].
+        fwhm: resolution, the response's full width at half maximum [m].
+    """
+    sigma = fwhm_to_sigma(fwhm)
+    return torch.exp(-0.5 * (sigma * k) ** 2)
+
+
+def resolve_and_resample(
+    intensity: Tensor, spacing: float, resolution_az: float, resolution_rg: float, out_size: int
+) -> Tensor:
+    """Convolve with the impulse response, then sample on an ``out_size``^2 grid of the same extent.
+
+    Both are done in one spectral step: the spectrum is multiplied by the
+    Gaussian response and cropped to the band of the output grid, which is an
+    ideal anti-alias filter for a periodic scene and keeps the mean exactly.
+
+    Args:
+        intensity: (B, N, N) intensity on the internal grid (periodic).
+        spacing: internal grid spacing [m].
+        resolution_az, resolution_rg: azimuth and range resolution, as FWHM [m].
+        out_size: output pixels per side (<= N).
+
+    Returns:
+        (B, out_size, out_size) intensity, same unit as ``intensity``.
+    """
+    n = intensity.shape[-1]
+    if out_size > n:
+        raise ValueError(f"output size {out_size} exceeds the internal grid {n}")
+    extent = n * spacing
+    spectrum = torch.fft.rfft2(intensity)
+    rows = (torch.fft.fftfreq(out_size, device=intensity.device) * out_size).round().to(torch.int64)
+    cols = torch.arange(out_size // 2 + 1, device=intensity.device)
+    cropped = spectrum.index_select(-2, rows.remainder(n)).index_select(-1, cols)
+    kx = 2.0 * math.pi * rows.to(intensity.dtype) / extent
+    ky = 2.0 * math.pi * cols.to(intensity.dtype) / extent
+    response = (
+        gaussian_response_transfer(kx, resolution_az)[:, None]
+        * gaussian_response_transfer(ky, resolution_rg)[None, :]
+    )
+    scale = (out_size / n) ** 2
+    return torch.fft.irfft2(cropped * (response * scale), s=(out_size, out_size))

@@ -1,0 +1,72 @@
+"""Directional spreading functions D(phi) [1/rad], with integral over phi of 1 (physics.md §2.2).
+
+``phi`` is the direction of wave propagation relative to the wind direction
+[rad]. Spreading models receive ``k``, the peak ``k_peak`` and the wind speed
+too, so that frequency-dependent models (Mitsuyasu) fit the same interface.
+"""
+
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import torch
+from torch import Tensor
+
+from wakeml.physics.constants import GRAVITY
+
+
+@runtime_checkable
+class Spreading(Protocol):
+    """What the simulator needs from a spreading model."""
+
+    def __call__(self, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
+        """D(phi) [1/rad] for propagation ``phi`` relative to the wind."""
+        ...
+
+
+def cos2s_normalisation(s: Tensor | float) -> Tensor:
+    """C(s) = Gamma(s+1) / (2 sqrt(pi) Gamma(s+1/2)) (S10), through lgamma so that large s does not overflow."""
+    s = torch.as_tensor(s, dtype=torch.float64) if not isinstance(s, Tensor) else s
+    return torch.exp(torch.lgamma(s + 1.0) - torch.lgamma(s + 0.5)) / (2.0 * math.sqrt(math.pi))
+
+
+def cos2s_spreading(phi: Tensor, s: Tensor | float) -> Tensor:
+    """Longuet-Higgins cos-2s spreading D = C(s) cos^(2s)(phi/2) (S10), on the full circle.
+
+    cos^2(phi/2) = (1 + cos phi)/2 removes any need to wrap ``phi`` into (-pi, pi].
+    """
+    s_t = torch.as_tensor(s, dtype=phi.dtype, device=phi.device)
+    half_cos_sq = (0.5 * (1.0 + torch.cos(phi))).clamp_min(0.0)
+    return cos2s_normalisation(s_t) * half_cos_sq**s_t
+
+
+def mitsuyasu_spreading_parameter(k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
+    """Mitsuyasu et al. (1975) s(f) (S11), with f/f_p = sqrt(k/k_p) for deep-water gravity waves.
+
+    s = s_max (f/f_p)^5 below the peak and s_max (f/f_p)^-2.5 above, with
+    s_max = 11.5 (omega_p U10 / g)^-2.5.
+    """
+    omega_p = torch.sqrt(GRAVITY * k_peak)
+    s_max = 11.5 * (omega_p * wind_speed / GRAVITY) ** -2.5
+    ratio = torch.sqrt(k.clamp_min(1e-12) / k_peak)
+    return s_max * torch.where(ratio <= 1.0, ratio**5, ratio**-2.5)
+
+
+@dataclass(frozen=True)
+class Cos2s:
+    """Longuet-Higgins cos-2s with a fixed s (the seed's s = 8)."""
+
+    s: float = 8.0
+
+    def __call__(self, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
+        return cos2s_spreading(phi, self.s)
+
+
+@dataclass(frozen=True)
+class Mitsuyasu:
+    """cos-2s with Mitsuyasu's frequency-dependent s (S11)."""
+
+    def __call__(self, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
+        s = mitsuyasu_spreading_parameter(k, k_peak, wind_speed)
+        half_cos_sq = (0.5 * (1.0 + torch.cos(phi))).clamp_min(0.0)
+        return cos2s_normalisation(s) * half_cos_sq**s

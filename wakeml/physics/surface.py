@@ -1,0 +1,124 @@
+"""Random linear sea surface by FFT synthesis (physics.md §2.3).
+
+Option A (S14): each Fourier bin k carries an independent complex Gaussian
+amplitude Z(k) = c(k) sqrt(2 Psi(k) dk_x dk_y) and is a wave travelling along
++k, so a directional spectrum gives a definite propagation direction. A real
+field is Re sum_k T(k) Z(k) exp(i k.x) for a per-bin transfer function T (S17);
+elevation, slopes and orbital velocities share the one set of amplitudes.
+
+Arrays are indexed [x, y] (azimuth, ground range); wavenumber grids follow
+``torch.fft.fftfreq`` order.
+"""
+
+import math
+from collections.abc import Sequence
+
+import torch
+from torch import Tensor
+
+from wakeml.physics.dispersion import angular_frequency
+
+
+def wavenumber_grid(
+    n: int, spacing: float, *, dtype: torch.dtype = torch.float32, device: torch.device | str = "cpu"
+) -> tuple[Tensor, Tensor]:
+    """Wavenumber components (k_x, k_y) [rad/m] of an n x n grid of ``spacing`` [m].
+
+    Returns:
+        Two (n, n) tensors, k_x varying along dim 0 (azimuth), k_y along dim 1.
+    """
+    k1 = 2.0 * math.pi * torch.fft.fftfreq(n, d=spacing, dtype=dtype, device=device)
+    return k1[:, None].expand(n, n), k1[None, :].expand(n, n)
+
+
+def carried_band(n: int, spacing: float) -> tuple[float, float]:
+    """Wavenumber band [k_min, k_max] [rad/m] an n x n grid carries without aliasing (S13).
+
+    k_min = dk/2 excludes the DC bin; k_max = pi/spacing is the Nyquist wavenumber,
+    applied as a circle so that the band does not depend on direction, and
+    excluded itself: a Nyquist bin is its own mirror and cannot carry a travelling wave.
+    """
+    dk = 2.0 * math.pi / (n * spacing)
+    return 0.5 * dk, math.pi / spacing
+
+
+def directional_spectrum(
+    kx: Tensor, ky: Tensor, omni: Tensor, spreading: Tensor, band: tuple[float, float]
+) -> Tensor:
+    """Directional elevation spectrum Psi(k) = S(k) D(phi) / k [m^4] on the grid (§0, S13).
+
+    Args:
+        kx, ky: wavenumber components [rad/m].
+        omni: S(|k|) [m^3], broadcastable to the grid.
+        spreading: D(phi - phi_w) [1/rad], broadcastable to the grid.
+        band: (k_min, k_max) [rad/m]; Psi is 0 outside [k_min, k_max) (and at DC).
+    """
+    k = torch.hypot(kx, ky)
+    # The relative margin keeps bins on the Nyquist circle out in every precision.
+    inside = (k >= band[0]) & (k < band[1] * (1.0 - 1e-5))
+    psi = omni * spreading / k.clamp_min(band[0])
+    return torch.where(inside, psi, torch.zeros_like(psi))
+
+
+def amplitude_scale(psi: Tensor, dk: float) -> Tensor:
+    """Standard deviation scale sqrt(2 Psi dk^2) [m] of each Option-A bin (S14)."""
+    return torch.sqrt(2.0 * psi * dk * dk)
+
+
+def complex_gaussian(normals: Tensor) -> Tensor:
+    """c = (xi_1 + i xi_2)/sqrt(2) from a (..., 2, n, n) block of standard normals (S14)."""
+    return torch.complex(normals[..., 0, :, :], normals[..., 1, :, :]) * math.sqrt(0.5)
+
+
+def slope_transfer(kx: Tensor, ky: Tensor) -> tuple[Tensor, Tensor]:
+    """Transfer functions of the slopes d zeta/dx <-> i k_x, d zeta/dy <-> i k_y (S17) [rad/m]."""
+    return torch.complex(torch.zeros_like(kx), kx), torch.complex(torch.zeros_like(ky), ky)
+
+
+def orbital_velocity_transfer(kx: Tensor, ky: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """Transfer functions of the surface orbital velocities (u, v, w) [1/s] (S17).
+
+    Deep water, linear, e^{i(k.x - omega t)} at t = 0: (u, v) <-> omega k/|k| and
+    w <-> -i omega, with omega = +omega(|k|) for the wind sea.
+    """
+    k = torch.hypot(kx, ky)
+    omega = angular_frequency(k)
+    k_safe = k.clamp_min(torch.finfo(k.dtype).tiny)
+    zero = torch.zeros_like(k)
+    u = torch.complex(omega * kx / k_safe, zero)
+    v = torch.complex(omega * ky / k_safe, zero)
+    w = torch.complex(zero, -omega)
+    return u, v, w
+
+
+def hermitian_part(spectrum: Tensor) -> Tensor:
+    """(X(k) + conj X(-k)) / 2 over the last two dims: the spectrum of Re(ifft X)."""
+    mirrored = torch.roll(torch.flip(spectrum, dims=(-2, -1)), shifts=(1, 1), dims=(-2, -1))
+    return 0.5 * (spectrum + mirrored.conj())
+
+
+def real_fields(spectra: Sequence[Tensor]) -> list[Tensor]:
+    """Re(sum_k X(k) e^{i k.x}) for each spectrum X, two fields per complex inverse FFT.
+
+    The Hermitian parts H_f, H_g of two spectra give real fields, so
+    ifft(H_f + i H_g) = f + i g: half the FFTs of one transform per field.
+
+    Args:
+        spectra: complex (..., n, n) tensors in fftfreq order.
+
+    Returns:
+        Real (..., n, n) fields, in the order given.
+    """
+    fields: list[Tensor] = []
+    for i in range(0, len(spectra), 2):
+        pair = spectra[i : i + 2]
+        if len(pair) == 1:
+            fields.append(torch.fft.ifft2(pair[0], norm="forward").real)
+            continue
+        f, g = pair
+        # H_f + i H_g = ((f + i g) + conj of the mirror of (f - i g)) / 2
+        packed = f + 1j * g
+        mirrored = torch.roll(torch.flip(f - 1j * g, dims=(-2, -1)), shifts=(1, 1), dims=(-2, -1))
+        both = torch.fft.ifft2(0.5 * (packed + mirrored.conj()), norm="forward")
+        fields.extend((both.real, both.imag))
+    return fields

@@ -1,0 +1,207 @@
+"""Simulator settings: radar, grid, components and the fidelity presets (DESIGN.md §4)."""
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import torch
+
+from wakeml.errors import ParameterError, check_choice, check_range
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """What a fidelity preset fixes.
+
+    Attributes:
+        grid_size: internal grid points per side (the scene is grid_size^2).
+        precision: ``float32`` or ``float64`` for the whole simulation.
+    """
+
+    grid_size: int
+    precision: Literal["float32", "float64"]
+
+
+FIDELITY_PRESETS: dict[str, Fidelity] = {
+    # 3.0 m cells: just finer than the 3.3 m resolution; short sea waves alias least cost.
+    "fast": Fidelity(grid_size=320, precision="float32"),
+    # 1.875 m cells: the resolution is sampled at 1.76 cells per FWHM.
+    "standard": Fidelity(grid_size=512, precision="float32"),
+    # 0.94 m cells in float64: the yardstick the other presets are measured against.
+    "reference": Fidelity(grid_size=1024, precision="float64"),
+}
+
+
+@dataclass(frozen=True)
+class RadarConfig:
+    """TerraSAR-X-like radar of the seed (physics.md §4).
+
+    Attributes:
+        frequency_hz: carrier frequency [Hz].
+        polarisation: ``HH`` (the seed's) or ``VV``.
+        altitude_m: platform altitude H [m].
+        platform_velocity: V [m/s].
+        resolution_az_m, resolution_rg_m: resolution, as FWHM of a Gaussian impulse response [m].
+        permittivity_real, permittivity_imag: sea-water relative permittivity.
+        min_local_incidence_deg: local incidence below which Bragg is evaluated at this angle [deg].
+        hydrodynamic_modulation: apply the hydrodynamic MTF (R8).
+        relaxation_rate: hydrodynamic relaxation rate mu [1/s].
+        velocity_bunching: apply velocity bunching (R12).
+        range_to_velocity_s: R/V [s]; ``None`` takes the flat-earth H/(V cos theta) (R1).
+    """
+
+    frequency_hz: float = 9.65e9
+    polarisation: Literal["HH", "VV"] = "HH"
+    altitude_m: float = 514e3
+    platform_velocity: float = 7600.0
+    resolution_az_m: float = 3.3
+    resolution_rg_m: float = 3.3
+    permittivity_real: float = 49.0
+    permittivity_imag: float = 35.5
+    min_local_incidence_deg: float = 15.0
+    hydrodynamic_modulation: bool = True
+    relaxation_rate: float = 0.5
+    velocity_bunching: bool = True
+    range_to_velocity_s: float | None = None
+
+    def __post_init__(self) -> None:
+        check_range("sim.radar.frequency_hz", self.frequency_hz, 1e9, 40e9, "Hz")
+        check_choice("sim.radar.polarisation", self.polarisation, ["HH", "VV"])
+        check_range("sim.radar.altitude_m", self.altitude_m, 1e3, 2e6, "m")
+        check_range("sim.radar.platform_velocity", self.platform_velocity, 50.0, 8000.0, "m/s")
+        check_range("sim.radar.resolution_az_m", self.resolution_az_m, 0.1, 100.0, "m")
+        check_range("sim.radar.resolution_rg_m", self.resolution_rg_m, 0.1, 100.0, "m")
+        check_range("sim.radar.permittivity_real", self.permittivity_real, 1.0, 200.0)
+        check_range("sim.radar.permittivity_imag", self.permittivity_imag, 0.0, 200.0)
+        check_range("sim.radar.min_local_incidence_deg", self.min_local_incidence_deg, 1.0, 30.0, "deg")
+        check_range("sim.radar.relaxation_rate", self.relaxation_rate, 0.0, 10.0, "1/s")
+        if self.range_to_velocity_s is not None:
+            check_range("sim.radar.range_to_velocity_s", self.range_to_velocity_s, 0.0, 500.0, "s")
+
+    @property
+    def permittivity(self) -> complex:
+        """Complex relative permittivity."""
+        return complex(self.permittivity_real, self.permittivity_imag)
+
+
+DEFAULT_COMPONENTS: dict[str, dict[str, Any]] = {
+    "jonswap": {"gamma": 3.3, "peak_law": "textbook", "clamp_to_fully_developed": False},
+    "pierson_moskowitz": {},
+    "elfouhaily": {},
+    "cos2s": {"s": 8.0},
+    "mitsuyasu": {},
+    "k": {"looks": 1.0, "nu": 10.0},
+    "gamma": {"looks": 1.0},
+    "median": {"size": 5, "border": "reflect"},
+    "lee": {"size": 7, "border": "reflect"},
+    "frost": {"size": 7, "damping": 2.0, "border": "reflect"},
+}
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything the simulator needs beyond the scenes.
+
+    Attributes:
+        name: the simulator (``sar``).
+        fidelity: preset name, see ``FIDELITY_PRESETS``.
+        grid_size, precision: override the preset's when not ``None``.
+        scene_size_m: side of the square scene [m].
+        output_size: output pixels per side.
+        fetch_m: fetch F [m] of the wind sea.
+        spectrum, spreading, speckle, denoiser: component names.
+        components: parameters of each component, by component name.
+        radar: the radar.
+        cache_size: how many per-wind sea spectra to keep (they do not depend on the seed).
+    """
+
+    name: str = "sar"
+    fidelity: str = "standard"
+    grid_size: int | None = None
+    precision: Literal["float32", "float64"] | None = None
+    scene_size_m: float = 960.0
+    output_size: int = 227
+    fetch_m: float = 20_000.0
+    spectrum: str = "jonswap"
+    spreading: str = "cos2s"
+    speckle: str = "k"
+    denoiser: str = "median"
+    components: dict[str, dict[str, Any]] = field(
+        default_factory=lambda: json.loads(json.dumps(DEFAULT_COMPONENTS))
+    )
+    radar: RadarConfig = field(default_factory=RadarConfig)
+    cache_size: int = 64
+
+    def __post_init__(self) -> None:
+        check_choice("sim.name", self.name, ["sar"])
+        check_choice("sim.fidelity", self.fidelity, list(FIDELITY_PRESETS))
+        if self.grid_size is not None:
+            check_range("sim.grid_size", self.grid_size, 64, 4096)
+        if self.precision is not None:
+            check_choice("sim.precision", self.precision, ["float32", "float64"])
+        check_range("sim.scene_size_m", self.scene_size_m, 100.0, 10_000.0, "m")
+        check_range("sim.output_size", self.output_size, 16, 2048, "px")
+        check_range("sim.fetch_m", self.fetch_m, 1e3, 2e5, "m")
+        check_range("sim.cache_size", self.cache_size, 0, 100_000)
+        if self.output_size > self.resolved_grid_size:
+            raise ParameterError(
+                f"sim.output_size = {self.output_size} exceeds the internal grid of {self.resolved_grid_size} points"
+            )
+        spacing = self.grid_spacing_m
+        finest = min(self.radar.resolution_az_m, self.radar.resolution_rg_m)
+        if spacing > finest:
+            raise ParameterError(
+                f"internal grid spacing {spacing:.3g} m (sim.scene_size_m / sim.grid_size) is coarser than "
+                f"the {finest:g} m resolution; raise sim.grid_size to at least "
+                f"{math.ceil(self.scene_size_m / finest)}"
+            )
+
+    @property
+    def resolved_grid_size(self) -> int:
+        """Internal grid points per side, from the preset unless overridden."""
+        return int(self.grid_size or FIDELITY_PRESETS[self.fidelity].grid_size)
+
+    @property
+    def dtype(self) -> torch.dtype:
+        """Working precision, from the preset unless overridden."""
+        precision = self.precision or FIDELITY_PRESETS[self.fidelity].precision
+        return torch.float64 if precision == "float64" else torch.float32
+
+    @property
+    def grid_spacing_m(self) -> float:
+        """Internal grid spacing [m]."""
+        return self.scene_size_m / self.resolved_grid_size
+
+    @property
+    def pixel_spacing_m(self) -> float:
+        """Output pixel spacing [m]."""
+        return self.scene_size_m / self.output_size
+
+    def component_params(self, name: str) -> dict[str, Any]:
+        """Parameters of component ``name`` (empty if none are set)."""
+        return dict(self.components.get(name) or {})
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain, JSON-ready dict of every setting."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, Any] | None) -> "SimConfig":
+        """Build from a (Hydra) mapping; unknown keys fail by name."""
+        values = dict(values or {})
+        _reject_unknown("sim", values, cls)
+        radar = dict(values.pop("radar", None) or {})
+        _reject_unknown("sim.radar", radar, RadarConfig)
+        components = json.loads(json.dumps(DEFAULT_COMPONENTS))
+        for name, params in dict(values.pop("components", None) or {}).items():
+            components[name] = {**components.get(name, {}), **dict(params or {})}
+        return cls(**values, components=components, radar=RadarConfig(**radar))
+
+
+def _reject_unknown(prefix: str, values: dict[str, Any], cls: type) -> None:
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ParameterError(f"unknown key(s) {[f'{prefix}.{u}' for u in unknown]}; valid: {sorted(known)}")

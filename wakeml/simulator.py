@@ -1,0 +1,473 @@
+"""Scene -> layers: plans what the requested outputs need, then computes only that.
+
+Stages, in data-flow order (physics.md §2-7):
+
+``sea``       FFT synthesis of the requested sea fields from one set of amplitudes
+``nrcs``      facet (tilt) NRCS x hydrodynamic modulation, on the internal grid
+``intensity`` velocity bunching, impulse response, resampling to the output grid
+``speckle``   multiplicative speckle on the output grid
+``denoise``   the denoiser on the noisy intensity
+``normalise`` the seed's eq. (1)-(2), per requested variant
+
+``intensity`` is relative to the scene's mean noise-free NRCS, so that a pixel
+of average return is 1 and eq. (2) compresses the bright half logarithmically,
+as the seed's normalisation intends (on a raw NRCS, far below 1, it never would).
+"""
+
+import math
+import time
+from collections import OrderedDict
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from wakeml.components import build_component
+from wakeml.errors import ParameterError
+from wakeml.physics import bunching, radar, resolution, surface
+from wakeml.physics.dispersion import angular_frequency
+from wakeml.physics.interpolate import UniformTable
+from wakeml.physics.normalize import normalise_image
+from wakeml.scene import Scene
+from wakeml.ships import NO_SHIP
+from wakeml.sim_config import SimConfig
+
+LAYERS: tuple[str, ...] = (
+    "sea_elevation",
+    "wake_elevation",
+    "nrcs",
+    "intensity",
+    "noisy_intensity",
+    "denoised_intensity",
+    "image",
+    "noisy",
+    "denoised",
+)
+"""Every layer ``simulate`` can return (DESIGN.md §3.4)."""
+
+_LAYER_NEEDS: dict[str, tuple[str, ...]] = {
+    "sea_elevation": ("sea",),
+    "wake_elevation": (),
+    "nrcs": ("sea", "nrcs"),
+    "intensity": ("sea", "nrcs", "intensity"),
+    "noisy_intensity": ("sea", "nrcs", "intensity", "speckle"),
+    "denoised_intensity": ("sea", "nrcs", "intensity", "speckle", "denoise"),
+    "image": ("sea", "nrcs", "intensity", "normalise"),
+    "noisy": ("sea", "nrcs", "intensity", "speckle", "normalise"),
+    "denoised": ("sea", "nrcs", "intensity", "speckle", "denoise", "normalise"),
+}
+STAGES: tuple[str, ...] = ("sea", "nrcs", "intensity", "speckle", "denoise", "normalise")
+
+_SEA_STREAM, _SPECKLE_STREAM = 0, 1
+_TABLE_POINTS = 2048
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What one ``simulate`` call computes.
+
+    Attributes:
+        outputs: the layers returned.
+        stages: the stages run, in order.
+        sea_fields: which sea fields the FFT synthesis produces.
+        band: (k_min, k_max) [rad/m], the wavenumbers the internal grid carries.
+        grid_size, grid_spacing_m: the internal grid.
+    """
+
+    outputs: tuple[str, ...]
+    stages: tuple[str, ...]
+    sea_fields: tuple[str, ...]
+    band: tuple[float, float]
+    grid_size: int
+    grid_spacing_m: float
+
+    def runs(self, stage: str) -> bool:
+        """Whether ``stage`` is part of the plan."""
+        return stage in self.stages
+
+
+@dataclass
+class _SceneBatch:
+    scenes: list[Scene]
+    wind_speed: Tensor
+    wind_dir: Tensor
+    incidence: Tensor
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def stream_seed(seed: int, stream: int) -> int:
+    """Independent 63-bit seed of random stream ``stream`` of a scene seed."""
+    state = np.random.SeedSequence([seed, stream]).generate_state(2, dtype=np.uint32)
+    return int((int(state[0]) << 31) ^ int(state[1]))
+
+
+class SarSimulator:
+    """The built-in SAR scene simulator (``sim.name=sar``).
+
+    Holds the grid, the components and a bounded cache of the per-wind sea
+    spectra and per-incidence transfer functions, which do not depend on the
+    seed and are reused across scenes.
+
+    Args:
+        config: simulator settings (defaults if ``None``).
+        device: where the physics runs.
+    """
+
+    def __init__(self, config: SimConfig | dict[str, Any] | None = None, device: torch.device | str = "cpu"):
+        if not isinstance(config, SimConfig):
+            config = SimConfig.from_mapping(config)
+        self.config = config
+        self.device = torch.device(device)
+        self.dtype = config.dtype
+        self.spectrum = build_component("spectrum", config.spectrum, config.component_params(config.spectrum))
+        self.spreading = build_component(
+            "spreading", config.spreading, config.component_params(config.spreading)
+        )
+        self.speckle = build_component("speckle", config.speckle, config.component_params(config.speckle))
+        self.denoiser = build_component("denoiser", config.denoiser, config.component_params(config.denoiser))
+        self.k_e = radar.radar_wavenumber(config.radar.frequency_hz)
+        n, spacing = config.resolved_grid_size, config.grid_spacing_m
+        self.band = surface.carried_band(n, spacing)
+        self.dk = 2.0 * math.pi / config.scene_size_m
+        kx, ky = surface.wavenumber_grid(n, spacing, dtype=self.dtype, device=self.device)
+        self._kx, self._ky = kx, ky
+        self._k = torch.hypot(kx, ky)
+        self._phi = torch.atan2(ky, kx)
+        self._omega = angular_frequency(self._k)
+        self._slope_tf = surface.slope_transfer(kx, ky)
+        self._hydro_tf = radar.hydrodynamic_mtf(kx, ky, self._omega, config.radar.relaxation_rate)
+        # Smooth per-pixel functions of the facet model, tabulated once (errors < 1e-6 relative).
+        self._min_local_incidence = math.radians(config.radar.min_local_incidence_deg)
+        cos_high = math.cos(self._min_local_incidence)
+        cos_grid = torch.linspace(0.0, cos_high, _TABLE_POINTS, dtype=torch.float64)
+        terms = radar.coefficient_terms(
+            torch.acos(cos_grid), config.radar.permittivity, config.radar.polarisation
+        )
+        coefficient_table = UniformTable(
+            0.0, cos_high / (_TABLE_POINTS - 1), torch.stack(terms).to(self.dtype).to(self.device)
+        )
+        self._coefficients = coefficient_table.columns
+        low = math.log(2.0 * self.k_e * math.sin(self._min_local_incidence))
+        high = math.log(2.0 * self.k_e)
+        self._bragg_log_k = (low, (high - low) / (_TABLE_POINTS - 1))
+        self._cache: OrderedDict[tuple[str, float, ...], Tensor] = OrderedDict()
+        self._fetch = torch.tensor(config.fetch_m, dtype=self.dtype, device=self.device)
+        self.timings: dict[str, float] = {}
+        radar_cfg = config.radar
+        dynamic = [
+            name
+            for name, on in (
+                ("hydrodynamic", radar_cfg.hydrodynamic_modulation),
+                ("radial_velocity", radar_cfg.velocity_bunching and radar_cfg.range_to_velocity_s != 0),
+            )
+            if on
+        ]
+        self._field_pairs: tuple[tuple[str, ...], ...] = tuple(
+            p for p in (("slope_x", "slope_y"), tuple(dynamic), ("elevation",)) if p
+        )
+
+    # ------------------------------------------------------------------ plan
+    def plan(self, outputs: Iterable[str] | None = None) -> Plan:
+        """Decide which stages and sea fields the requested ``outputs`` need.
+
+        Raises:
+            ParameterError: an unknown output name.
+        """
+        requested = tuple(LAYERS if outputs is None else dict.fromkeys(outputs))
+        unknown = [o for o in requested if o not in _LAYER_NEEDS]
+        if unknown:
+            raise ParameterError(f"unknown output(s) {unknown}; valid outputs: {', '.join(LAYERS)}")
+        needed = {stage for o in requested for stage in _LAYER_NEEDS[o]}
+        wanted: set[str] = set()
+        if "sea_elevation" in requested:
+            wanted.add("elevation")
+        if "nrcs" in needed:
+            wanted |= {"slope_x", "slope_y", "hydrodynamic"}
+        if "intensity" in needed:
+            wanted.add("radial_velocity")
+        # Fields come in fixed pairs (one inverse FFT each): a pair is computed whole, so
+        # every layer is bitwise the same whatever else was requested with it.
+        fields = [f for pair in self._field_pairs if wanted & set(pair) for f in pair]
+        return Plan(
+            outputs=requested,
+            stages=tuple(s for s in STAGES if s in needed),
+            sea_fields=tuple(fields),
+            band=self.band,
+            grid_size=self.config.resolved_grid_size,
+            grid_spacing_m=self.config.grid_spacing_m,
+        )
+
+    # -------------------------------------------------------------- simulate
+    def simulate(
+        self, scenes: Scene | Sequence[Scene], outputs: Iterable[str] | None = None
+    ) -> dict[str, Tensor]:
+        """Simulate one scene or a batch of scenes in one call.
+
+        Args:
+            scenes: a Scene or a sequence of them (one batch).
+            outputs: layer names (``LAYERS``); all of them if ``None``.
+
+        Returns:
+            Each requested layer as a (B, H, W) tensor, plus ``grid_spacing_m``,
+            ``pixel_spacing_m`` and ``range_to_velocity_s`` (B,) and
+            ``reference_nrcs`` (B,), the NRCS that ``intensity`` is relative to.
+        """
+        batch = self._batch(scenes)
+        plan = self.plan(outputs)
+        self.timings = {}
+        layers: dict[str, Tensor] = {}
+        b, n = len(batch.scenes), plan.grid_size
+        beta = self._range_to_velocity(batch.incidence)
+
+        if plan.runs("sea"):
+            sea = self._timed("sea", self._sea_fields, batch, plan.sea_fields)
+            if "elevation" in sea:
+                layers["sea_elevation"] = sea["elevation"]
+        if "wake_elevation" in plan.outputs:
+            # No ship is modelled: the wake is identically zero.
+            layers["wake_elevation"] = torch.zeros(b, n, n, dtype=self.dtype, device=self.device)
+        if plan.runs("nrcs"):
+            layers["nrcs"] = self._timed("nrcs", self._nrcs, batch, sea)
+        if plan.runs("intensity"):
+            intensity, reference = self._timed("intensity", self._intensity, layers["nrcs"], sea, beta)
+            layers["intensity"] = intensity
+            layers["reference_nrcs"] = reference
+        if plan.runs("speckle"):
+            generators = [self._generator(s.seed, _SPECKLE_STREAM) for s in batch.scenes]
+            layers["noisy_intensity"] = self._timed("speckle", self.speckle, layers["intensity"], generators)
+        if plan.runs("denoise"):
+            layers["denoised_intensity"] = self._timed(
+                "denoise", self.denoiser, layers["noisy_intensity"], self.speckle.noise_cv2
+            )
+        if plan.runs("normalise"):
+            start = time.perf_counter()
+            for variant, source in (
+                ("image", "intensity"),
+                ("noisy", "noisy_intensity"),
+                ("denoised", "denoised_intensity"),
+            ):
+                if variant in plan.outputs:
+                    layers[variant] = normalise_image(layers[source])
+            self.timings["normalise"] = time.perf_counter() - start
+
+        result = {name: layers[name] for name in plan.outputs}
+        result["grid_spacing_m"] = torch.tensor(plan.grid_spacing_m, dtype=torch.float64)
+        result["pixel_spacing_m"] = torch.tensor(self.config.pixel_spacing_m, dtype=torch.float64)
+        result["range_to_velocity_s"] = beta.reshape(b).to(torch.float64).cpu()
+        if "reference_nrcs" in layers:
+            result["reference_nrcs"] = layers["reference_nrcs"].reshape(b).to(torch.float64).cpu()
+        return result
+
+    # ---------------------------------------------------------------- stages
+    def _sea_fields(self, batch: _SceneBatch, fields: tuple[str, ...]) -> dict[str, Tensor]:
+        if not fields:
+            return {}
+        n = self.config.resolved_grid_size
+        scale = torch.stack([self._amplitude_scale(s) for s in batch.scenes])
+        # float32 normals in every precision: the same seed gives the same sea in float32 and float64.
+        normals = torch.stack(
+            [
+                torch.randn(
+                    (2, n, n),
+                    generator=self._generator(s.seed, _SEA_STREAM),
+                    dtype=torch.float32,
+                    device=self.device,
+                )
+                for s in batch.scenes
+            ]
+        ).to(self.dtype)
+        amplitudes = surface.complex_gaussian(normals) * scale
+        fields_out: dict[str, Tensor] = {}
+        for pair in self._field_pairs:
+            if not set(pair) <= set(fields):
+                continue
+            spectra = [amplitudes * self._transfer(name, batch) for name in pair]
+            fields_out.update(zip(pair, surface.real_fields(spectra), strict=True))
+        return fields_out
+
+    def _transfer(self, name: str, batch: _SceneBatch) -> Tensor | float:
+        if name == "elevation":
+            return 1.0
+        if name == "slope_x":
+            return self._slope_tf[0]
+        if name == "slope_y":
+            return self._slope_tf[1]
+        if name == "hydrodynamic":
+            return self._hydro_tf
+        return torch.stack([self._radial_velocity_tf(s.incidence) for s in batch.scenes])
+
+    def _nrcs(self, batch: _SceneBatch, sea: dict[str, Tensor]) -> Tensor:
+        wind, wind_dir = batch.wind_speed, batch.wind_dir
+        k_peak = self.spectrum.peak_wavenumber(wind, self._fetch)
+        log_spectrum = UniformTable(
+            self._bragg_log_k[0],
+            self._bragg_log_k[1],
+            torch.stack([self._bragg_log_spectrum(s.wind_speed) for s in batch.scenes]),
+        )
+
+        def psi_pair(k: Tensor, phi: Tensor) -> Tensor:
+            omni = torch.exp(log_spectrum(torch.log(k)))
+            relative = phi - wind_dir
+            spread = self.spreading(relative, k, k_peak, wind) + self.spreading(
+                relative + math.pi, k, k_peak, wind
+            )
+            return omni * spread / k
+
+        sigma = radar.facet_nrcs(
+            batch.incidence,
+            sea["slope_x"],
+            sea["slope_y"],
+            self.k_e,
+            psi_pair,
+            self._coefficients,
+            self._min_local_incidence,
+        )
+        if "hydrodynamic" in sea:
+            sigma = sigma * (1.0 + sea["hydrodynamic"]).clamp_min(0.0)
+        return sigma
+
+    def _intensity(self, nrcs: Tensor, sea: dict[str, Tensor], beta: Tensor) -> tuple[Tensor, Tensor]:
+        spacing = self.config.grid_spacing_m
+        bunched = nrcs
+        if "radial_velocity" in sea:
+            shift = bunching.azimuth_displacement(beta, sea["radial_velocity"])
+            bunched = bunching.velocity_bunching(nrcs, shift, spacing)
+        radar_cfg = self.config.radar
+        resolved = resolution.resolve_and_resample(
+            bunched, spacing, radar_cfg.resolution_az_m, radar_cfg.resolution_rg_m, self.config.output_size
+        )
+        # The response and the band limit ring slightly below zero next to dark cells.
+        resolved = resolved.clamp_min(0.0)
+        reference = nrcs.mean(dim=(-2, -1), keepdim=True)
+        reference = reference.clamp_min(torch.finfo(self.dtype).tiny)
+        return resolved / reference, reference
+
+    # --------------------------------------------------------------- helpers
+    def _batch(self, scenes: Scene | Sequence[Scene]) -> _SceneBatch:
+        items = [scenes] if isinstance(scenes, Scene) else list(scenes)
+        if not items:
+            raise ParameterError("simulate needs at least one Scene")
+        for item in items:
+            if not isinstance(item, Scene):
+                raise ParameterError(f"simulate takes Scene objects, got {type(item).__name__}")
+            if item.ship != NO_SHIP:
+                raise ParameterError(
+                    f"scene.ship = {item.ship!r}: ship wakes are not simulated yet; use scene.ship=none"
+                )
+
+        def column(key: str, degrees: bool) -> Tensor:
+            values = [getattr(s, key) for s in items]
+            t = torch.tensor(values, dtype=torch.float64)
+            t = torch.deg2rad(t) if degrees else t
+            return t.to(self.dtype).to(self.device).reshape(-1, 1, 1)
+
+        return _SceneBatch(
+            scenes=items,
+            wind_speed=column("wind_speed", False),
+            wind_dir=column("wind_dir", True),
+            incidence=column("incidence", True),
+        )
+
+    def _range_to_velocity(self, incidence: Tensor) -> Tensor:
+        fixed = self.config.radar.range_to_velocity_s
+        if fixed is not None:
+            return torch.full_like(incidence, fixed)
+        return radar.range_to_velocity_ratio(
+            self.config.radar.altitude_m, self.config.radar.platform_velocity, incidence
+        )
+
+    def _generator(self, seed: int, stream: int) -> torch.Generator:
+        generator = torch.Generator(device=self.device)
+        generator.manual_seed(stream_seed(seed, stream))
+        return generator
+
+    def _cached(self, key: tuple[Any, ...], build: Any) -> Tensor:
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        value = build()
+        if self.config.cache_size > 0:
+            self._cache[key] = value
+            while len(self._cache) > self.config.cache_size:
+                self._cache.popitem(last=False)
+        return value
+
+    def _amplitude_scale(self, scene: Scene) -> Tensor:
+        def build() -> Tensor:
+            wind = torch.tensor(scene.wind_speed, dtype=self.dtype, device=self.device)
+            k_peak = self.spectrum.peak_wavenumber(wind, self._fetch)
+            omni = self.spectrum(self._k, wind, self._fetch)
+            spread = self.spreading(self._phi - math.radians(scene.wind_dir), self._k, k_peak, wind)
+            psi = surface.directional_spectrum(self._kx, self._ky, omni, spread, self.band)
+            return surface.amplitude_scale(psi, self.dk)
+
+        return self._cached(("spectrum", scene.wind_speed, scene.wind_dir), build)
+
+    def _radial_velocity_tf(self, incidence_deg: float) -> Tensor:
+        def build() -> Tensor:
+            theta = torch.tensor(math.radians(incidence_deg), dtype=self.dtype, device=self.device)
+            return radar.radial_velocity_transfer(self._kx, self._ky, self._omega, theta)
+
+        return self._cached(("radial_velocity", incidence_deg), build)
+
+    def _bragg_log_spectrum(self, wind_speed: float) -> Tensor:
+        def build() -> Tensor:
+            low, step = self._bragg_log_k
+            log_k = low + step * torch.arange(_TABLE_POINTS, dtype=self.dtype, device=self.device)
+            wind = torch.tensor(wind_speed, dtype=self.dtype, device=self.device)
+            omni = self.spectrum(torch.exp(log_k), wind, self._fetch)
+            return torch.log(omni.clamp_min(torch.finfo(self.dtype).tiny))
+
+        return self._cached(("bragg", wind_speed), build)
+
+    def _timed(self, stage: str, fn: Any, *args: Any) -> Any:
+        start = time.perf_counter()
+        out = fn(*args)
+        self.timings[stage] = self.timings.get(stage, 0.0) + time.perf_counter() - start
+        return out
+
+    def directional_spectrum(self, scene: Scene) -> Tensor:
+        """Psi(k) [m^4] of the scene's sea on the internal grid, 0 outside the carried band."""
+        scale = self._amplitude_scale(scene)
+        return scale**2 / (2.0 * self.dk * self.dk)
+
+
+_SIMULATORS: OrderedDict[str, SarSimulator] = OrderedDict()
+
+
+def get_simulator(
+    sim: SimConfig | dict[str, Any] | None = None, device: torch.device | str = "cpu"
+) -> SarSimulator:
+    """A simulator for these settings, reused across calls (its spectrum cache with it)."""
+    config = sim if isinstance(sim, SimConfig) else SimConfig.from_mapping(sim)
+    import json
+
+    key = json.dumps([config.to_dict(), str(torch.device(device))], sort_keys=True, default=str)
+    if key not in _SIMULATORS:
+        _SIMULATORS[key] = SarSimulator(config, device)
+        while len(_SIMULATORS) > 4:
+            _SIMULATORS.popitem(last=False)
+    return _SIMULATORS[key]
+
+
+def simulate(
+    scenes: Scene | Sequence[Scene],
+    outputs: Iterable[str] | None = None,
+    sim: SimConfig | dict[str, Any] | None = None,
+    device: torch.device | str = "cpu",
+) -> dict[str, Tensor]:
+    """Simulate one Scene or a batch of them (DESIGN.md §3.7).
+
+    Args:
+        scenes: a Scene or a list of Scenes, computed as one batch.
+        outputs: layer names to return (``LAYERS``); all if ``None``.
+        sim: simulator settings (``SimConfig`` or a mapping of ``sim.*`` keys).
+        device: torch device for the physics.
+
+    Returns:
+        Dict of batched tensors keyed as in DESIGN.md §3.4.
+    """
+    return get_simulator(sim, device).simulate(scenes, outputs)
