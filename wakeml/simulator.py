@@ -98,6 +98,13 @@ class _SceneBatch:
     extras: dict[str, Any] = field(default_factory=dict)
 
 
+def _stack(items: list[Tensor]) -> Tensor:
+    """Stack per-scene tensors; one shared (cached) tensor is broadcast instead of copied."""
+    if all(item is items[0] for item in items):
+        return items[0].unsqueeze(0)
+    return torch.stack(items)
+
+
 def stream_seed(seed: int, stream: int) -> int:
     """Independent 63-bit seed of random stream ``stream`` of a scene seed."""
     state = np.random.SeedSequence([seed, stream]).generate_state(2, dtype=np.uint32)
@@ -266,7 +273,7 @@ class SarSimulator:
         if not fields:
             return {}
         n = self.config.resolved_grid_size
-        scale = torch.stack([self._amplitude_scale(s) for s in batch.scenes])
+        scale = _stack([self._amplitude_scale(s) for s in batch.scenes])
         # float32 normals in every precision: the same seed gives the same sea in float32 and float64.
         normals = torch.stack(
             [
@@ -280,24 +287,45 @@ class SarSimulator:
             ]
         ).to(self.dtype)
         amplitudes = surface.complex_gaussian(normals) * scale
-        fields_out: dict[str, Tensor] = {}
+        mirrored_conj = (
+            surface.mirror(amplitudes).conj() if any(len(p) == 2 for p in self._field_pairs) else None
+        )
+        out: dict[str, Tensor] = {}
         for pair in self._field_pairs:
             if not set(pair) <= set(fields):
                 continue
-            spectra = [amplitudes * self._transfer(name, batch) for name in pair]
-            fields_out.update(zip(pair, surface.real_fields(spectra), strict=True))
-        return fields_out
+            if pair == ("elevation",):
+                out["elevation"] = torch.fft.ifft2(amplitudes, norm="forward").real
+                continue
+            if len(pair) == 1:
+                transfer = _stack([self._transfer(pair[0], s.incidence) for s in batch.scenes])
+                out[pair[0]] = torch.fft.ifft2(amplitudes * transfer, norm="forward").real
+                continue
+            parts = [self._pair_transfer(pair, s.incidence) for s in batch.scenes]
+            transfer = (_stack([p for p, _ in parts]), _stack([q for _, q in parts]))
+            out.update(zip(pair, surface.paired_fields(amplitudes, mirrored_conj, transfer), strict=True))
+        return out
 
-    def _transfer(self, name: str, batch: _SceneBatch) -> Tensor | float:
+    def _transfer(self, name: str, incidence_deg: float) -> Tensor:
+        """Per-bin transfer function of sea field ``name`` (S17, R8, R10)."""
         if name == "elevation":
-            return 1.0
+            return torch.ones_like(self._slope_tf[0])
         if name == "slope_x":
             return self._slope_tf[0]
         if name == "slope_y":
             return self._slope_tf[1]
         if name == "hydrodynamic":
             return self._hydro_tf
-        return torch.stack([self._radial_velocity_tf(s.incidence) for s in batch.scenes])
+        theta = torch.tensor(math.radians(incidence_deg), dtype=self.dtype, device=self.device)
+        return radar.radial_velocity_transfer(self._kx, self._ky, self._omega, theta)
+
+    def _pair_transfer(self, pair: tuple[str, ...], incidence_deg: float) -> tuple[Tensor, Tensor]:
+        def build() -> tuple[Tensor, Tensor]:
+            first, second = (self._transfer(name, incidence_deg) for name in pair)
+            return surface.pair_transfer(first, second)
+
+        depends_on_incidence = "radial_velocity" in pair
+        return self._cached(("pair", *pair, incidence_deg if depends_on_incidence else None), build)
 
     def _nrcs(self, batch: _SceneBatch, sea: dict[str, Tensor]) -> Tensor:
         wind, wind_dir = batch.wind_speed, batch.wind_dir
@@ -305,7 +333,7 @@ class SarSimulator:
         log_spectrum = UniformTable(
             self._bragg_log_k[0],
             self._bragg_log_k[1],
-            torch.stack([self._bragg_log_spectrum(s.wind_speed) for s in batch.scenes]),
+            _stack([self._bragg_log_spectrum(s.wind_speed) for s in batch.scenes]),
         )
 
         def psi_pair(k: Tensor, phi: Tensor) -> Tensor:
@@ -405,13 +433,6 @@ class SarSimulator:
             return surface.amplitude_scale(psi, self.dk)
 
         return self._cached(("spectrum", scene.wind_speed, scene.wind_dir), build)
-
-    def _radial_velocity_tf(self, incidence_deg: float) -> Tensor:
-        def build() -> Tensor:
-            theta = torch.tensor(math.radians(incidence_deg), dtype=self.dtype, device=self.device)
-            return radar.radial_velocity_transfer(self._kx, self._ky, self._omega, theta)
-
-        return self._cached(("radial_velocity", incidence_deg), build)
 
     def _bragg_log_spectrum(self, wind_speed: float) -> Tensor:
         def build() -> Tensor:

@@ -54,3 +54,11 @@ def test_mitsuyasu_s_max_reference_values():
         u = torch.tensor(wind, dtype=torch.float64)
         k_p = model.peak_wavenumber(u, fetch)
         assert float(spreading.mitsuyasu_spreading_parameter(k_p, k_p, u)) == pytest.approx(s_max, abs=0.1)
+
+
+@pytest.mark.parametrize("model", [spreading.Cos2s(8.0), spreading.Cos2s(2.5), spreading.Mitsuyasu()])
+def test_opposed_sum_is_d_of_phi_plus_d_of_phi_plus_pi(model):
+    phi = torch.linspace(-7.0, 7.0, 101, dtype=torch.float64)
+    k, k_peak, wind = torch.full_like(phi, 150.0), torch.tensor(0.5), torch.tensor(6.0)
+    expected = model(phi, k, k_peak, wind) + model(phi + math.pi, k, k_peak, wind)
+    assert torch.allclose(spreading.opposed_sum(model, phi, k, k_peak, wind), expected, rtol=1e-12)

@@ -60,6 +60,15 @@ def test_paired_inverse_ffts_equal_single_ones():
         assert torch.allclose(field, torch.fft.ifft2(spectrum, norm="forward").real, atol=1e-12)
 
 
+def test_factorised_pairs_equal_the_general_pairing():
+    generator = torch.Generator().manual_seed(4)
+    z = torch.randn(2, 48, 48, dtype=torch.complex128, generator=generator)
+    t1, t2 = (torch.randn(48, 48, dtype=torch.complex128, generator=generator) for _ in range(2))
+    f, g = surface.paired_fields(z, surface.mirror(z).conj(), surface.pair_transfer(t1, t2))
+    ef, eg = surface.real_fields([z * t1, z * t2])
+    assert torch.allclose(f, ef, atol=1e-12) and torch.allclose(g, eg, atol=1e-12)
+
+
 def test_hermitian_part_gives_the_same_real_field():
     x = torch.randn(32, 32, dtype=torch.complex128)
     assert torch.allclose(

@@ -46,18 +46,19 @@ class UniformTable:
     def __call__(self, x: Tensor) -> Tensor:
         """Linear interpolation at ``x``, clamped to the table's range.
 
-        With 1-D ``values``, ``x`` may have any shape; with (B, n) values, ``x``
-        is (B, ...) and row b is read from table b.
+        With 1-D or (1, n) ``values``, ``x`` may have any shape; with (B, n)
+        values, ``x`` is (B, ...) and row b is read from table b.
         """
         n = self.values.shape[-1]
         position = ((x - self.x0) / self.dx).clamp(0.0, n - 1.0)
         lower = position.floor().clamp_max(n - 2.0)
         frac = position - lower
         index = lower.to(torch.int64)
-        if self.values.dim() == 1:
-            left, right = self.values.take(index), self.values.take(index + 1)
+        if self.values.dim() == 1 or self.values.shape[0] == 1:
+            table = self.values.reshape(-1)
+            left, right = table.take(index), table.take(index + 1)
         else:
             flat = index.reshape(index.shape[0], -1)
             left = self.values.gather(-1, flat).reshape(x.shape)
             right = self.values.gather(-1, flat + 1).reshape(x.shape)
-        return left + frac * (right - left)
+        return torch.lerp(left, right, frac)

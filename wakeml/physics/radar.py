@@ -81,16 +81,15 @@ def local_incidence_cosine(incidence: Tensor, slope_x: Tensor, slope_y: Tensor) 
 def coefficient_terms(
     local_incidence: Tensor, permittivity: complex, polarisation: Polarisation
 ) -> tuple[Tensor, Tensor, Tensor]:
-    """The three real terms of the polarisation-mixed |(1-b) g_co + b g_cross|^2 (R6).
+    """Terms (a, b, c) of the polarisation-mixed |(1 - w) g_co + w g_cross|^2 = a + w (b + w c) (R6).
 
-    Returns:
-        |g_co|^2, |g_cross|^2 and Re(g_co conj(g_cross)) at ``local_incidence`` [rad],
-        where co is ``polarisation`` and cross the other one.
+    a = |g_co|^2, b = 2 Re(conj(g_co) (g_cross - g_co)), c = |g_cross - g_co|^2, at
+    ``local_incidence`` [rad]; co is ``polarisation`` and cross the other one.
     """
     other: Polarisation = "VV" if polarisation == "HH" else "HH"
     g_co = scattering_coefficient(local_incidence, permittivity, polarisation)
-    g_cross = scattering_coefficient(local_incidence, permittivity, other)
-    return g_co.abs() ** 2, g_cross.abs() ** 2, (g_co * g_cross.conj()).real
+    delta = scattering_coefficient(local_incidence, permittivity, other) - g_co
+    return g_co.abs() ** 2, 2.0 * (g_co.conj() * delta).real, delta.abs() ** 2
 
 
 def facet_nrcs(
@@ -117,26 +116,27 @@ def facet_nrcs(
         k_e: radar wavenumber [rad/m].
         psi_pair: Psi(k, phi) + Psi(k, phi + pi) [m^4] for k [rad/m], phi [rad]
             (only defined modulo pi, which is all Bragg scattering needs).
-        coefficients: cos(theta_l) -> the three terms of ``coefficient_terms``.
+        coefficients: cos(theta_l) -> the terms (a, b, c) of ``coefficient_terms``.
         min_local_incidence: lower bound on theta_l [rad].
     """
-    norm_sq = 1.0 + slope_x**2 + slope_y**2
-    norm = norm_sq.sqrt()
+    slope_x_sq = slope_x * slope_x
+    norm_sq = 1.0 + slope_x_sq + slope_y * slope_y
+    inv_norm = torch.rsqrt(norm_sq)
     sin_t, cos_t = torch.sin(incidence), torch.cos(incidence)
-    cos_l = (cos_t + slope_y * sin_t) / norm
+    cos_l = (cos_t + slope_y * sin_t) * inv_norm
     cos_used = cos_l.clamp(0.0, math.cos(min_local_incidence))
-    sin_sq = 1.0 - cos_used**2
+    cos_sq = cos_used * cos_used
+    sin_sq = 1.0 - cos_sq
     # Horizontal direction (mod pi) of the facet-tangent projection of the look vector.
-    tangent_x = -cos_l * slope_x / norm
-    tangent_y = sin_t - cos_l * slope_y / norm
+    lean = cos_l * inv_norm
+    tangent_y = sin_t - lean * slope_y
     tangent_y = torch.where(tangent_y == 0, torch.finfo(tangent_y.dtype).tiny, tangent_y)
-    phi_bragg = 0.5 * math.pi - torch.atan(tangent_x / tangent_y)
+    phi_bragg = 0.5 * math.pi + torch.atan(lean * slope_x / tangent_y)
     k_bragg = 2.0 * k_e * sin_sq.sqrt()
-    # Out-of-plane tilt s_t: sin^2 s_t = s_x^2 / (1 + s_x^2 + s_y^2); the weights (1 - b), b sum to 1.
-    cross = (slope_x**2 / (norm_sq * sin_sq)).clamp(0.0, 1.0)
-    co_sq, cross_sq, co_cross = coefficients(cos_used)
-    keep = 1.0 - cross
-    coefficient_sq = keep**2 * co_sq + cross**2 * cross_sq + 2.0 * keep * cross * co_cross
+    # Out-of-plane tilt s_t: sin^2 s_t = s_x^2 / (1 + s_x^2 + s_y^2), the weight of the cross term.
+    cross = (slope_x_sq / (norm_sq * sin_sq)).clamp(0.0, 1.0)
+    a, b, c = coefficients(cos_used)
+    coefficient_sq = a + cross * (b + cross * c)
     area = 1.0 + slope_y * (sin_t / cos_t)
     sigma = bragg_nrcs(k_e, cos_used, coefficient_sq, psi_pair(k_bragg, phi_bragg)) * area
     return torch.where(cos_l > 0, sigma, torch.zeros_like(sigma))

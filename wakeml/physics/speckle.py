@@ -66,8 +66,11 @@ def sample_unit_gamma(
     """Gamma(shape=concentration, rate=concentration) samples (unit mean), float64.
 
     Concentrations below 1 use the boost Gamma(a) = Gamma(a + 1) U^(1/a), which
-    keeps the small values accurate (§5).
+    keeps the small values accurate (§5); a concentration of exactly 1 (single-look
+    speckle) is the exponential distribution, drawn directly.
     """
+    if concentration == 1.0:
+        return torch.empty(shape, dtype=torch.float64, device=device).exponential_(generator=generator)
     boosted = concentration < 1.0
     alpha = torch.full(shape, concentration + (1.0 if boosted else 0.0), dtype=torch.float64, device=device)
     draws = torch._standard_gamma(alpha, generator=generator)

@@ -52,6 +52,17 @@ def mitsuyasu_spreading_parameter(k: Tensor, k_peak: Tensor, wind_speed: Tensor)
     return s_max * torch.where(ratio <= 1.0, ratio**5, ratio**-2.5)
 
 
+def opposed_sum(spreading: Spreading, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
+    """D(phi) + D(phi + pi): the spreading Bragg scattering sees (R4).
+
+    Uses the model's own ``opposed_sum`` where it has one (one cosine instead of two).
+    """
+    fast = getattr(spreading, "opposed_sum", None)
+    if fast is not None:
+        return fast(phi, k, k_peak, wind_speed)
+    return spreading(phi, k, k_peak, wind_speed) + spreading(phi + math.pi, k, k_peak, wind_speed)
+
+
 @dataclass(frozen=True)
 class Cos2s:
     """Longuet-Higgins cos-2s with a fixed s (the seed's s = 8)."""
@@ -60,6 +71,12 @@ class Cos2s:
 
     def __call__(self, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
         return cos2s_spreading(phi, self.s)
+
+    def opposed_sum(self, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
+        """C(s) [((1 + cos phi)/2)^s + ((1 - cos phi)/2)^s] = D(phi) + D(phi + pi)."""
+        half = 0.5 * torch.cos(phi)
+        ahead, behind = (0.5 + half).clamp_min(0.0), (0.5 - half).clamp_min(0.0)
+        return float(cos2s_normalisation(self.s)) * (ahead**self.s + behind**self.s)
 
 
 @dataclass(frozen=True)

@@ -91,10 +91,34 @@ def orbital_velocity_transfer(kx: Tensor, ky: Tensor) -> tuple[Tensor, Tensor, T
     return u, v, w
 
 
+def mirror(spectrum: Tensor) -> Tensor:
+    """X(-k) over the last two dims of a spectrum in fftfreq order."""
+    return torch.roll(torch.flip(spectrum, dims=(-2, -1)), shifts=(1, 1), dims=(-2, -1))
+
+
 def hermitian_part(spectrum: Tensor) -> Tensor:
     """(X(k) + conj X(-k)) / 2 over the last two dims: the spectrum of Re(ifft X)."""
-    mirrored = torch.roll(torch.flip(spectrum, dims=(-2, -1)), shifts=(1, 1), dims=(-2, -1))
-    return 0.5 * (spectrum + mirrored.conj())
+    return 0.5 * (spectrum + mirror(spectrum).conj())
+
+
+def pair_transfer(first: Tensor, second: Tensor) -> tuple[Tensor, Tensor]:
+    """Transfer functions (P, Q) that give two real fields from one inverse FFT.
+
+    For amplitudes Z, the fields f = Re sum Z T1 e^{ikx} and g = Re sum Z T2 e^{ikx}
+    are the real and imaginary parts of ifft(Z P + conj(Z(-k)) Q), with
+    P = (T1 + i T2)/2 and Q = conj((T1 - i T2)(-k))/2. P and Q depend on the
+    transfer functions only, so they are computed once and reused for every scene.
+    """
+    return 0.5 * (first + 1j * second), 0.5 * mirror(first - 1j * second).conj()
+
+
+def paired_fields(
+    amplitudes: Tensor, mirrored_conj: Tensor, transfer: tuple[Tensor, Tensor]
+) -> tuple[Tensor, Tensor]:
+    """The two real fields of ``pair_transfer`` for amplitudes Z and conj(Z(-k)) = ``mirrored_conj``."""
+    p, q = transfer
+    both = torch.fft.ifft2(amplitudes * p + mirrored_conj * q, norm="forward")
+    return both.real, both.imag
 
 
 def real_fields(spectra: Sequence[Tensor]) -> list[Tensor]:
@@ -117,8 +141,6 @@ def real_fields(spectra: Sequence[Tensor]) -> list[Tensor]:
             continue
         f, g = pair
         # H_f + i H_g = ((f + i g) + conj of the mirror of (f - i g)) / 2
-        packed = f + 1j * g
-        mirrored = torch.roll(torch.flip(f - 1j * g, dims=(-2, -1)), shifts=(1, 1), dims=(-2, -1))
-        both = torch.fft.ifft2(0.5 * (packed + mirrored.conj()), norm="forward")
+        both = torch.fft.ifft2(0.5 * (f + 1j * g + mirror(f - 1j * g).conj()), norm="forward")
         fields.extend((both.real, both.imag))
     return fields
