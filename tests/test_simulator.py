@@ -95,18 +95,19 @@ def test_cached_spectra_give_the_same_scenes(small_sim):
         assert torch.equal(first[name], again[name]) and torch.equal(first[name], uncached[name])
 
 
-def test_a_batch_equals_single_calls(small_sim):
+@pytest.mark.parametrize("sim", [SMALL_SIM, {}], ids=["small", "default"])
+def test_a_batch_equals_single_calls_bitwise(sim):
     scenes = [
         Scene(seed=1, wind_speed=3.0, wind_dir=0.0, incidence=20.0),
         Scene(seed=2, wind_speed=6.0, wind_dir=135.0, incidence=32.5),
         Scene(seed=3, wind_speed=9.0, wind_dir=270.0, incidence=45.0),
     ]
-    simulator = SarSimulator(small_sim)
+    simulator = SarSimulator(sim)
     batch = simulator.simulate(scenes)
     for i, scene in enumerate(scenes):
         single = simulator.simulate(scene)
         for name in LAYERS:
-            assert torch.allclose(batch[name][i], single[name][0], rtol=1e-5, atol=1e-7), (name, i)
+            assert torch.equal(batch[name][i], single[name][0]), (name, i)
 
 
 def test_noise_free_requests_never_call_the_speckle_model(small_sim, monkeypatch):

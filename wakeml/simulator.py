@@ -369,7 +369,8 @@ class SarSimulator:
         )
         # The response and the band limit ring slightly below zero next to dark cells.
         resolved = resolved.clamp_min(0.0)
-        reference = nrcs.mean(dim=(-2, -1), keepdim=True)
+        # One reduction per scene, in float64: a scene's scale does not depend on its batch.
+        reference = torch.stack([scene.double().mean() for scene in nrcs]).to(self.dtype).reshape(-1, 1, 1)
         reference = reference.clamp_min(torch.finfo(self.dtype).tiny)
         return resolved / reference, reference
 
