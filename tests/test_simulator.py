@@ -165,9 +165,72 @@ def test_sea_elevation_variance_matches_its_spectrum(small_sim):
     assert float(out["sea_elevation"].pow(2).mean()) == pytest.approx(target, rel=0.05)
 
 
-def test_ships_are_refused_until_wakes_exist(small_sim):
-    with pytest.raises(ParameterError, match="ship wakes are not simulated yet"):
-        simulate(Scene(ship="tanker_i", ship_speed=7.0), sim=small_sim)
+def test_a_ship_adds_its_wake_to_the_scene(small_sim):
+    simulator = SarSimulator(small_sim)
+    sea = simulator.simulate(Scene(seed=3))
+    ship = simulator.simulate(Scene(seed=3, ship="hsc_ii", ship_speed=8.0, heading=30.0))
+    assert not sea["wake_elevation"].any() and ship["wake_elevation"].abs().max() > 0.05
+    assert torch.equal(sea["sea_elevation"], ship["sea_elevation"])  # the wake is a layer of its own
+    assert not torch.allclose(sea["nrcs"], ship["nrcs"]) and not torch.allclose(sea["image"], ship["image"])
+
+
+def test_a_wake_is_computed_once_and_only_for_ships(small_sim, monkeypatch):
+    simulator = SarSimulator(small_sim)
+    calls = []
+
+    class Spy:
+        def __init__(self, solver):
+            self.solver = solver
+
+        def solve(self, *args, **kwargs):
+            calls.append(args[1:3])
+            return self.solver.solve(*args, **kwargs)
+
+    monkeypatch.setattr(simulator, "wake_solver", Spy(simulator.wake_solver))
+    simulator.simulate([Scene(seed=s) for s in range(3)])
+    assert calls == []
+    for wind, incidence, seed in ((3.0, 20.0, 1), (6.0, 45.0, 2), (9.0, 32.5, 3)):
+        simulator.simulate(
+            Scene(
+                ship="tanker_i", ship_speed=7.0, heading=90.0, wind_speed=wind, incidence=incidence, seed=seed
+            )
+        )
+    assert calls == [(7.0, 90.0)]
+
+
+def test_a_mixed_batch_equals_single_calls(small_sim):
+    scenes = [Scene(seed=1), Scene(seed=2, ship="fishing_ii", ship_speed=6.0, heading=200.0, wind_speed=6.0)]
+    simulator = SarSimulator(small_sim)
+    batch = simulator.simulate(scenes)
+    for i, scene in enumerate(scenes):
+        single = simulator.simulate(scene)
+        for name in LAYERS:
+            assert torch.equal(batch[name][i], single[name][0]), (name, i)
+
+
+def test_figure_one_case_shows_a_visible_wake():
+    # The seed's Figure 1: Passenger Vessel I, 8 m/s, heading 45 deg, wind 3 m/s, incidence 20 deg.
+    simulator = SarSimulator()
+    case = dict(wind_speed=3.0, incidence=20.0, seed=0)
+    outputs = ["intensity", "image"]
+    sea = simulator.simulate(Scene(**case), outputs=outputs)
+    ship = simulator.simulate(
+        Scene(ship="passenger_i", ship_speed=8.0, heading=45.0, **case), outputs=outputs
+    )
+    behind = (slice(20, 113), slice(20, 113))  # the ship sails towards +x, +y from the centre
+    ahead = (slice(130, 220), slice(130, 220))
+    image_change = ship["image"][0] - sea["image"][0]
+    # Behind the ship the wake changes the noise-free image by more than the sea's own texture...
+    assert float(image_change[behind].std()) > float(sea["image"][0][behind].std())
+    # ...and ahead of it the intensity hardly changes.
+    intensity_change = ship["intensity"][0] - sea["intensity"][0]
+    assert float(intensity_change[ahead].std()) < 0.1 * float(sea["intensity"][0][ahead].std())
+
+
+def test_ship_speed_must_carry_a_wake():
+    with pytest.raises(ParameterError, match=r"scene\.ship_speed = 0\.5 m/s is below 1 m/s"):
+        Scene(ship="cargo_i", ship_speed=0.5)
+    assert Scene(ship="none", ship_speed=0.0).ship_speed == 0.0
 
 
 def test_fidelity_presets():
@@ -188,6 +251,8 @@ def test_fidelity_presets():
         ({"radar": {"polarisation": "HV"}}, "sim.radar.polarisation = 'HV' is not one of: HH, VV"),
         ({"fetch_m": 10.0}, "sim.fetch_m = 10.0 m is outside its valid range"),
         ({"components": {"cos2s": {"width": 3}}}, "sim.components.cos2s"),
+        ({"wake": {"solver": "spline"}}, "sim.wake.solver = 'spline' is not one of: fft, integral"),
+        ({"wake": {"pad": 4}}, "unknown key(s) ['sim.wake.pad']"),
     ],
 )
 def test_bad_sim_settings_fail_clearly(values, fragment):

@@ -59,6 +59,7 @@ def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> Path:
 
 _PANELS = (
     ("sea_elevation", "sea elevation [m]", "grid", "RdBu_r"),
+    ("wake_elevation", "wake elevation [m]", "grid", "RdBu_r"),
     ("nrcs", "NRCS [dB]", "grid", "gray"),
     ("intensity", "intensity (noise-free)", "pixel", "gray"),
     ("image", "image I (eq. 1-2)", "pixel", "gray"),
@@ -74,10 +75,10 @@ def plot_layers(arrays: Mapping[str, np.ndarray], path: str | Path, title: str =
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = [p for p in _PANELS if p[0] in arrays]
+    panels = [p for p in _PANELS if p[0] in arrays and (p[0] != "wake_elevation" or np.any(arrays[p[0]]))]
     if not panels:
         raise ValueError("no layer to plot")
-    columns = min(3, len(panels))
+    columns = min(4 if len(panels) > 6 else 3, len(panels))
     rows = (len(panels) + columns - 1) // columns
     fig, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 4.0 * rows), squeeze=False)
     for ax in axes.flat[len(panels) :]:
@@ -88,8 +89,8 @@ def plot_layers(arrays: Mapping[str, np.ndarray], path: str | Path, title: str =
         if key == "nrcs":
             data = 10.0 * np.log10(np.maximum(data, 1e-12))
             vmin, vmax = np.percentile(data, [1, 99])
-        elif key == "sea_elevation":
-            vmax = float(np.abs(data).max()) or 1.0
+        elif key in ("sea_elevation", "wake_elevation"):
+            vmax = float(np.percentile(np.abs(data), 99.5)) or 1.0
             vmin = -vmax
         else:
             vmin, vmax = 0.0, float(np.percentile(data, 99.5)) or 1.0

@@ -14,13 +14,16 @@ SCENE_RANGES: dict[str, tuple[float, float, str]] = {
     "incidence": (15.0, 60.0, "deg"),
     "seed": (0, 2**63 - 1, ""),
 }
-MAX_SEED = 2**63 - 1
 """Valid range (low, high, unit) of each numeric scene key, inclusive.
 
 Wind below 1 m/s moves the JONSWAP peak off any practical grid; above 20 m/s
 the peak wavelength nears a quarter of the 0.96 km scene (physics.md §9.2-9.3).
 Incidence is limited to where first-order Bragg scattering and the MTFs hold
-(§9.9)."""
+(§9.9). A ship needs at least MIN_SHIP_SPEED."""
+
+MAX_SEED = 2**63 - 1
+MIN_SHIP_SPEED = 1.0
+"""Slowest ship speed [m/s]; below it the Kelvin waves are far shorter than any grid."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,11 @@ class Scene:
                 object.__setattr__(
                     self, key, check_range(f"scene.{key}", getattr(self, key), low, high, unit)
                 )
+        if self.ship != NO_SHIP and self.ship_speed < MIN_SHIP_SPEED:
+            raise ParameterError(
+                f"scene.ship_speed = {self.ship_speed!r} m/s is below {MIN_SHIP_SPEED:g} m/s, the slowest "
+                f"a ship ({self.ship}) may go; valid range [{MIN_SHIP_SPEED:g}, 30] m/s"
+            )
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> "Scene":

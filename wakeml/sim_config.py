@@ -22,16 +22,50 @@ class Fidelity:
 
     grid_size: int
     precision: Literal["float32", "float64"]
+    wake_solver: Literal["fft", "integral"]
 
 
 FIDELITY_PRESETS: dict[str, Fidelity] = {
     # 3.0 m cells: just finer than the 3.3 m resolution; short sea waves alias least cost.
-    "fast": Fidelity(grid_size=320, precision="float32"),
+    "fast": Fidelity(grid_size=320, precision="float32", wake_solver="fft"),
     # 1.875 m cells: the resolution is sampled at 1.76 cells per FWHM.
-    "standard": Fidelity(grid_size=512, precision="float32"),
-    # 0.94 m cells in float64: the yardstick the other presets are measured against.
-    "reference": Fidelity(grid_size=1024, precision="float64"),
+    "standard": Fidelity(grid_size=512, precision="float32", wake_solver="fft"),
+    # 0.94 m cells in float64, the undamped far-field wake: the yardstick for the others.
+    "reference": Fidelity(grid_size=1024, precision="float64", wake_solver="integral"),
 }
+
+
+@dataclass(frozen=True)
+class WakeConfig:
+    """How the ship's Kelvin wake is computed (see ``wakeml.wake``).
+
+    Attributes:
+        solver: ``fft`` or ``integral``; ``None`` takes the fidelity preset's.
+        hull_form: ``wigley`` (default) or ``wall_sided``.
+        fft_pad: side of the FFT solver's periodic domain, in scenes.
+        fft_damping_bins: its Rayleigh damping, in units of that domain's dk.
+        integral_oversampling: theta samples per the phase-derivative minimum.
+        integral_damping: the integral solver's Rayleigh damping [1/m] (0: none).
+        cache_size: how many wakes to keep; a wake depends on ship, speed and heading only.
+    """
+
+    solver: Literal["fft", "integral"] | None = None
+    hull_form: Literal["wigley", "wall_sided"] = "wigley"
+    fft_pad: int = 4
+    fft_damping_bins: float = 0.5
+    integral_oversampling: float = 2.0
+    integral_damping: float = 0.0
+    cache_size: int = 32
+
+    def __post_init__(self) -> None:
+        if self.solver is not None:
+            check_choice("sim.wake.solver", self.solver, ["fft", "integral"])
+        check_choice("sim.wake.hull_form", self.hull_form, ["wigley", "wall_sided"])
+        check_range("sim.wake.fft_pad", self.fft_pad, 2, 16)
+        check_range("sim.wake.fft_damping_bins", self.fft_damping_bins, 0.05, 10.0)
+        check_range("sim.wake.integral_oversampling", self.integral_oversampling, 1.0, 10.0)
+        check_range("sim.wake.integral_damping", self.integral_damping, 0.0, 0.1, "1/m")
+        check_range("sim.wake.cache_size", self.cache_size, 0, 100_000)
 
 
 @dataclass(frozen=True)
@@ -50,6 +84,8 @@ class RadarConfig:
         relaxation_rate: hydrodynamic relaxation rate mu [1/s].
         velocity_bunching: apply velocity bunching (R12).
         range_to_velocity_s: R/V [s]; ``None`` takes the flat-earth H/(V cos theta) (R1).
+        bunching_margin_m: azimuth margin [m] each side of the scene over which velocity
+            bunching runs, so that a wake's displaced return neither wraps nor is lost.
     """
 
     frequency_hz: float = 9.65e9
@@ -65,6 +101,7 @@ class RadarConfig:
     relaxation_rate: float = 0.5
     velocity_bunching: bool = True
     range_to_velocity_s: float | None = None
+    bunching_margin_m: float = 120.0
 
     def __post_init__(self) -> None:
         check_range("sim.radar.frequency_hz", self.frequency_hz, 1e9, 40e9, "Hz")
@@ -79,6 +116,7 @@ class RadarConfig:
         check_range("sim.radar.relaxation_rate", self.relaxation_rate, 0.0, 10.0, "1/s")
         if self.range_to_velocity_s is not None:
             check_range("sim.radar.range_to_velocity_s", self.range_to_velocity_s, 0.0, 500.0, "s")
+        check_range("sim.radar.bunching_margin_m", self.bunching_margin_m, 0.0, 2000.0, "m")
 
     @property
     def permittivity(self) -> complex:
@@ -114,6 +152,7 @@ class SimConfig:
         spectrum, spreading, speckle, denoiser: component names.
         components: parameters of each component, by component name.
         radar: the radar.
+        wake: the ship wake.
         cache_size: how many per-wind sea spectra to keep (they do not depend on the seed).
     """
 
@@ -132,6 +171,7 @@ class SimConfig:
         default_factory=lambda: json.loads(json.dumps(DEFAULT_COMPONENTS))
     )
     radar: RadarConfig = field(default_factory=RadarConfig)
+    wake: WakeConfig = field(default_factory=WakeConfig)
     cache_size: int = 64
 
     def __post_init__(self) -> None:
@@ -170,6 +210,11 @@ class SimConfig:
         return torch.float64 if precision == "float64" else torch.float32
 
     @property
+    def wake_solver(self) -> str:
+        """Wake solver, from the preset unless overridden."""
+        return self.wake.solver or FIDELITY_PRESETS[self.fidelity].wake_solver
+
+    @property
     def grid_spacing_m(self) -> float:
         """Internal grid spacing [m]."""
         return self.scene_size_m / self.resolved_grid_size
@@ -194,10 +239,12 @@ class SimConfig:
         _reject_unknown("sim", values, cls)
         radar = dict(values.pop("radar", None) or {})
         _reject_unknown("sim.radar", radar, RadarConfig)
+        wake = dict(values.pop("wake", None) or {})
+        _reject_unknown("sim.wake", wake, WakeConfig)
         components = json.loads(json.dumps(DEFAULT_COMPONENTS))
         for name, params in dict(values.pop("components", None) or {}).items():
             components[name] = {**components.get(name, {}), **dict(params or {})}
-        return cls(**values, components=components, radar=RadarConfig(**radar))
+        return cls(**values, components=components, radar=RadarConfig(**radar), wake=WakeConfig(**wake))
 
 
 def _reject_unknown(prefix: str, values: dict[str, Any], cls: type) -> None:

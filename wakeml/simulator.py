@@ -30,10 +30,12 @@ from wakeml.errors import ParameterError
 from wakeml.physics import bunching, radar, resolution, surface
 from wakeml.physics.dispersion import angular_frequency
 from wakeml.physics.interpolate import UniformTable
+from wakeml.physics.kelvin import Hull
 from wakeml.physics.normalize import normalise_image
 from wakeml.scene import Scene
-from wakeml.ships import NO_SHIP
+from wakeml.ships import NO_SHIP, SHIPS
 from wakeml.sim_config import SimConfig
+from wakeml.wake import FFTWakeSolver, IntegralWakeSolver, WakeGrid, WakeSolver
 
 LAYERS: tuple[str, ...] = (
     "sea_elevation",
@@ -162,6 +164,15 @@ class SarSimulator:
         self._bragg_log_k = (low, (high - low) / (_TABLE_POINTS - 1))
         self._cache: OrderedDict[tuple[str, float, ...], Tensor] = OrderedDict()
         self._fetch = torch.tensor(config.fetch_m, dtype=self.dtype, device=self.device)
+        wake_cfg = config.wake
+        self.wake_solver: WakeSolver = (
+            FFTWakeSolver(pad=wake_cfg.fft_pad, damping_bins=wake_cfg.fft_damping_bins)
+            if config.wake_solver == "fft"
+            else IntegralWakeSolver(
+                oversampling=wake_cfg.integral_oversampling, damping=wake_cfg.integral_damping
+            )
+        )
+        self._wakes: OrderedDict[tuple[str, float, float], dict[str, Tensor]] = OrderedDict()
         self.timings: dict[str, float] = {}
         radar_cfg = config.radar
         dynamic = [
@@ -175,6 +186,9 @@ class SarSimulator:
         self._field_pairs: tuple[tuple[str, ...], ...] = tuple(
             p for p in (("slope_x", "slope_y"), tuple(dynamic), ("elevation",)) if p
         )
+        bunches = "radial_velocity" in {f for pair in self._field_pairs for f in pair}
+        self._margin = math.ceil(config.radar.bunching_margin_m / spacing) if bunches else 0
+        self._wake_grid = WakeGrid(n, spacing, self.dtype, str(self.device), self._margin)
 
     # ------------------------------------------------------------------ plan
     def plan(self, outputs: Iterable[str] | None = None) -> Plan:
@@ -229,17 +243,34 @@ class SarSimulator:
         b, n = len(batch.scenes), plan.grid_size
         beta = self._range_to_velocity(batch.incidence)
 
+        has_ship = any(scene.ship != NO_SHIP for scene in batch.scenes)
+        wake = (
+            self._timed("wake", self._wake_batch, batch)
+            if has_ship and (plan.runs("sea") or "wake_elevation" in plan.outputs)
+            else None
+        )
         if plan.runs("sea"):
             sea = self._timed("sea", self._sea_fields, batch, plan.sea_fields)
             if "elevation" in sea:
                 layers["sea_elevation"] = sea["elevation"]
+            # The radar needs slopes and velocities only, continued over the azimuth margins.
+            sea = {name: self._extend(field) for name, field in sea.items() if name != "elevation"}
+            if wake is not None:
+                sea = self._add_wake(sea, wake, batch)
         if "wake_elevation" in plan.outputs:
-            # No ship is modelled: the wake is identically zero.
-            layers["wake_elevation"] = torch.zeros(b, n, n, dtype=self.dtype, device=self.device)
+            layers["wake_elevation"] = (
+                self._crop(wake["elevation"])
+                if wake is not None
+                else torch.zeros(b, n, n, dtype=self.dtype, device=self.device)
+            )
         if plan.runs("nrcs"):
-            layers["nrcs"] = self._timed("nrcs", self._nrcs, batch, sea)
+            nrcs_extended = self._timed("nrcs", self._nrcs, batch, sea)
+            layers["nrcs"] = self._crop(nrcs_extended)
         if plan.runs("intensity"):
-            intensity, reference = self._timed("intensity", self._intensity, layers["nrcs"], sea, beta)
+            wake_elevation = self._crop(wake["elevation"]) if wake is not None else None
+            intensity, reference = self._timed(
+                "intensity", self._intensity, nrcs_extended, sea, beta, wake_elevation
+            )
             layers["intensity"] = intensity
             layers["reference_nrcs"] = reference
         if plan.runs("speckle"):
@@ -327,6 +358,50 @@ class SarSimulator:
         depends_on_incidence = "radial_velocity" in pair
         return self._cached(("pair", *pair, incidence_deg if depends_on_incidence else None), build)
 
+    def wake(self, scene: Scene) -> dict[str, Tensor]:
+        """The scene ship's wake fields on the internal grid (``wakeml.wake.WAKE_FIELDS``), cached.
+
+        A wake depends on the ship, its speed and its heading only, so it is
+        computed once and reused across winds, seeds and incidences.
+        """
+        key = (scene.ship, scene.ship_speed, scene.heading)
+        if key in self._wakes:
+            self._wakes.move_to_end(key)
+            return self._wakes[key]
+        ship = SHIPS[scene.ship]
+        hull = Hull(ship.length, ship.beam, ship.draft, self.config.wake.hull_form)
+        fields = self.wake_solver.solve(
+            hull, scene.ship_speed, scene.heading, self._wake_grid, self.config.radar.relaxation_rate
+        )
+        if self.config.wake.cache_size > 0:
+            self._wakes[key] = fields
+            while len(self._wakes) > self.config.wake.cache_size:
+                self._wakes.popitem(last=False)
+        return fields
+
+    def _wake_batch(self, batch: _SceneBatch) -> dict[str, Tensor]:
+        grid = self._wake_grid
+        zero = torch.zeros(grid.rows, grid.size, dtype=self.dtype, device=self.device)
+        per_scene = [self.wake(s) if s.ship != NO_SHIP else None for s in batch.scenes]
+        names = next(w for w in per_scene if w is not None).keys()
+        return {name: _stack([w[name] if w is not None else zero for w in per_scene]) for name in names}
+
+    def _add_wake(
+        self, sea: dict[str, Tensor], wake: dict[str, Tensor], batch: _SceneBatch
+    ) -> dict[str, Tensor]:
+        """Linear superposition of the wake on the sea (§3.6), field by field."""
+        out = dict(sea)
+        for name in ("slope_x", "slope_y", "hydrodynamic"):
+            if name in out:
+                out[name] = out[name] + wake[name]
+        if "radial_velocity" in out:
+            # u_r = w cos(theta) - u_y sin(theta) (R10), with the wake's own orbital velocities.
+            radial = wake["vertical_velocity"] * torch.cos(batch.incidence) - wake[
+                "range_velocity"
+            ] * torch.sin(batch.incidence)
+            out["radial_velocity"] = out["radial_velocity"] + radial
+        return out
+
     def _nrcs(self, batch: _SceneBatch, sea: dict[str, Tensor]) -> Tensor:
         wind, wind_dir = batch.wind_speed, batch.wind_dir
         k_peak = self.spectrum.peak_wavenumber(wind, self._fetch)
@@ -357,22 +432,60 @@ class SarSimulator:
             sigma = sigma * (1.0 + sea["hydrodynamic"]).clamp_min(0.0)
         return sigma
 
-    def _intensity(self, nrcs: Tensor, sea: dict[str, Tensor], beta: Tensor) -> tuple[Tensor, Tensor]:
+    def _intensity(
+        self, nrcs: Tensor, sea: dict[str, Tensor], beta: Tensor, wake_elevation: Tensor | None
+    ) -> tuple[Tensor, Tensor]:
+        """Bunch on the margin-extended grid, crop the scene, apply the response and resample."""
         spacing = self.config.grid_spacing_m
         bunched = nrcs
         if "radial_velocity" in sea:
             shift = bunching.azimuth_displacement(beta, sea["radial_velocity"])
             bunched = bunching.velocity_bunching(nrcs, shift, spacing)
+        bunched = self._crop(bunched)
         radar_cfg = self.config.radar
         resolved = resolution.resolve_and_resample(
             bunched, spacing, radar_cfg.resolution_az_m, radar_cfg.resolution_rg_m, self.config.output_size
         )
         # The response and the band limit ring slightly below zero next to dark cells.
         resolved = resolved.clamp_min(0.0)
-        # One reduction per scene, in float64: a scene's scale does not depend on its batch.
-        reference = torch.stack([scene.double().mean() for scene in nrcs]).to(self.dtype).reshape(-1, 1, 1)
-        reference = reference.clamp_min(torch.finfo(self.dtype).tiny)
+        reference = self._sea_reference(self._crop(nrcs), wake_elevation)
         return resolved / reference, reference
+
+    def _sea_reference(self, nrcs: Tensor, wake_elevation: Tensor | None) -> Tensor:
+        """Mean NRCS of the open sea of each scene, (B, 1, 1).
+
+        Pixels where the wake's elevation exceeds 1 % of its peak are left out, so a wake
+        does not shift the background level (if that leaves under 10 % of the scene, all
+        pixels count). One reduction per scene, in float64, so a scene's scale does not
+        depend on its batch.
+        """
+        means = []
+        for i, scene in enumerate(nrcs):
+            values = scene.double()
+            if wake_elevation is not None:
+                wake = wake_elevation[i].abs()
+                peak = float(wake.max())
+                sea = wake <= 0.01 * peak
+                if peak > 0 and int(sea.sum()) >= 0.1 * sea.numel():
+                    values = values[sea]
+            means.append(values.mean())
+        reference = torch.stack(means).to(self.dtype).reshape(-1, 1, 1)
+        return reference.clamp_min(torch.finfo(self.dtype).tiny)
+
+    def _extend(self, field: Tensor) -> Tensor:
+        """A periodic sea field continued over the azimuth margins (dim 1)."""
+        m = self._margin
+        if m == 0:
+            return field
+        reps = math.ceil(m / field.shape[1])
+        tiled = torch.cat([field] * (2 * reps + 1), dim=1)
+        start = reps * field.shape[1] - m
+        return tiled[:, start : start + field.shape[1] + 2 * m]
+
+    def _crop(self, field: Tensor) -> Tensor:
+        """The scene rows of a margin-extended field."""
+        m = self._margin
+        return field[:, m : field.shape[1] - m] if m else field
 
     # --------------------------------------------------------------- helpers
     def _batch(self, scenes: Scene | Sequence[Scene]) -> _SceneBatch:
@@ -382,10 +495,6 @@ class SarSimulator:
         for item in items:
             if not isinstance(item, Scene):
                 raise ParameterError(f"simulate takes Scene objects, got {type(item).__name__}")
-            if item.ship != NO_SHIP:
-                raise ParameterError(
-                    f"scene.ship = {item.ship!r}: ship wakes are not simulated yet; use scene.ship=none"
-                )
 
         def column(key: str, degrees: bool) -> Tensor:
             values = [getattr(s, key) for s in items]

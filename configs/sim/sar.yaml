@@ -36,3 +36,12 @@ radar:
   relaxation_rate: 0.5
   velocity_bunching: true
   range_to_velocity_s: null
+  bunching_margin_m: 120.0  # azimuth margin each side over which velocity bunching runs
+wake:
+  solver: null              # fft | integral; null takes the preset's
+  hull_form: wigley         # wigley | wall_sided
+  fft_pad: 4
+  fft_damping_bins: 0.5
+  integral_oversampling: 2.0
+  integral_damping: 0.0
+  cache_size: 32

@@ -1,0 +1,145 @@
+import math
+
+import pytest
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from wakeml.errors import ParameterError
+from wakeml.physics.kelvin import KELVIN_HALF_ANGLE, Hull, kelvin_wavenumber, transverse_wavelength
+from wakeml.wake import WAKE_FIELDS, FFTWakeSolver, IntegralWakeSolver, WakeGrid, scene_offsets, ship_frame
+
+GRID = WakeGrid(256, 3.75, torch.float64)  # the 960 m scene on a 3.75 m grid
+PASSENGER = Hull(86.0, 18.0, 2.5)
+MU = 0.5
+
+
+def _frame(grid: WakeGrid, heading_deg: float = 0.0):
+    dx, dy = scene_offsets(grid, torch.float64)
+    return ship_frame(dx, dy, math.radians(heading_deg))
+
+
+@pytest.fixture(scope="module")
+def fft_wake():
+    return FFTWakeSolver().solve(PASSENGER, 8.0, 0.0, GRID, MU)
+
+
+@pytest.mark.parametrize("speed", [6.0, 10.0])
+def test_transverse_wavelength_along_the_track(speed):
+    wake = FFTWakeSolver().solve(PASSENGER, speed, 0.0, GRID, MU)
+    centre = GRID.size // 2
+    profile = wake["elevation"][:centre, centre].flip(0)  # behind the ship (towards -x), nearest first
+    distance = torch.arange(profile.numel(), dtype=torch.float64) * GRID.spacing
+    keep = (distance > 120.0) & (distance < 460.0)
+    x, z = distance[keep], profile[keep]
+    k0 = kelvin_wavenumber(speed)
+    trial = torch.linspace(0.6 * k0, 1.4 * k0, 4001, dtype=torch.float64)
+    power = (z[None, :] * torch.exp(-1j * trial[:, None] * x[None, :])).sum(1).abs()
+    measured = 2 * math.pi / float(trial[power.argmax()])
+    assert measured == pytest.approx(transverse_wavelength(speed), rel=0.03)
+
+
+def test_wake_is_confined_to_the_kelvin_wedge(fft_wake):
+    x_s, y_s = _frame(GRID)
+    r, angle = torch.hypot(x_s, y_s), torch.atan2(y_s.abs(), x_s)
+    energy = fft_wake["elevation"] ** 2
+    ring = (r > 150.0) & (r < 450.0)
+    inside = ring & (angle <= KELVIN_HALF_ANGLE)
+    beyond = ring & (angle > KELVIN_HALF_ANGLE + math.radians(3.0))
+    assert float(energy[beyond].sum() / energy[ring].sum()) < 0.05
+    # per unit angle, the 25-40 deg sector holds a small fraction of the wedge's energy
+    sector = ring & (angle > math.radians(25.0)) & (angle < math.radians(40.0))
+    density_inside = float(energy[inside].sum()) / KELVIN_HALF_ANGLE
+    density_sector = float(energy[sector].sum()) / math.radians(15.0)
+    assert density_sector < 0.05 * density_inside
+
+
+def test_no_wake_ahead_of_the_ship(fft_wake):
+    x_s, _ = _frame(GRID)
+    energy = fft_wake["elevation"] ** 2
+    ahead = x_s < -(0.5 * PASSENGER.length + 20.0)
+    assert float(energy[ahead].sum() / energy.sum()) < 0.005
+
+
+def test_integral_solver_is_zero_ahead_and_outside_the_wedge():
+    wake = IntegralWakeSolver().solve(PASSENGER, 8.0, 0.0, GRID, MU)
+    x_s, y_s = _frame(GRID)
+    assert torch.count_nonzero(wake["elevation"][x_s <= 0]) == 0
+    k0 = kelvin_wavenumber(8.0)
+    caustic = 3.0 * (x_s.clamp_min(0.0) / k0**2) ** (1.0 / 3.0) + 2.0 * GRID.spacing
+    assert (
+        torch.count_nonzero(wake["elevation"][y_s.abs() > x_s * math.tan(KELVIN_HALF_ANGLE) + caustic]) == 0
+    )
+    # and beyond the cusp lines the pattern has faded by then
+    edge = (y_s.abs() > x_s * math.tan(KELVIN_HALF_ANGLE) + 0.8 * caustic) & (x_s > 200.0)
+    assert float(wake["elevation"][edge].abs().max()) < 0.05 * float(
+        wake["elevation"][x_s > 200.0].abs().max()
+    )
+
+
+def test_the_two_solvers_agree_in_the_far_field(fft_wake):
+    # Same physics, same damping: the integral is given the FFT solver's Rayleigh damping.
+    fft = FFTWakeSolver()
+    integral = IntegralWakeSolver(damping=fft.damping(GRID)).solve(PASSENGER, 8.0, 0.0, GRID, MU)
+    x_s, y_s = _frame(GRID)
+    r, angle = torch.hypot(x_s, y_s), torch.atan2(y_s.abs(), x_s)
+    far = (r > 200.0) & (r < 460.0) & (angle < KELVIN_HALF_ANGLE) & (x_s > 0)
+    for name in WAKE_FIELDS:
+        a, b = fft_wake[name][far], integral[name][far]
+        assert float((a - b).norm() / b.norm()) < 0.06, name
+
+
+def test_amplitude_scales_linearly_with_beam():
+    narrow = FFTWakeSolver().solve(Hull(86.0, 9.0, 2.5), 8.0, 30.0, GRID, MU)
+    wide = FFTWakeSolver().solve(Hull(86.0, 18.0, 2.5), 8.0, 30.0, GRID, MU)
+    outside = _frame(GRID, 30.0)
+    far = torch.hypot(*outside) > 80.0  # the hull mask depends on the beam
+    assert torch.allclose(wide["elevation"][far], 2.0 * narrow["elevation"][far], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("solver", [FFTWakeSolver(), IntegralWakeSolver()], ids=["fft", "integral"])
+def test_rotating_the_heading_by_90_degrees_rotates_the_wake(solver):
+    grid = WakeGrid(128, 3.75, torch.float64)
+    zero = solver.solve(PASSENGER, 8.0, 0.0, grid, MU)["elevation"]
+    quarter = solver.solve(PASSENGER, 8.0, 90.0, grid, MU)["elevation"]
+    # zeta_90(dX, dY) = zeta_0(dY, -dX): row i of the rotated wake is column n - i of the other.
+    expected = zero[:, 1:].flip(1).T
+    assert float((quarter[1:, :] - expected).norm() / expected.norm()) < 1e-6
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    length=st.floats(5.0, 500.0),
+    beam=st.floats(0.5, 80.0),
+    draft=st.floats(0.2, 30.0),
+    speed=st.floats(1.0, 30.0),
+    heading=st.floats(0.0, 360.0),
+    double=st.booleans(),
+)
+def test_fft_wake_is_finite_over_the_ranges(length, beam, draft, speed, heading, double):
+    grid = WakeGrid(64, 3.0, torch.float64 if double else torch.float32, margin=8)
+    wake = FFTWakeSolver().solve(Hull(length, beam, draft), speed, heading, grid, MU)
+    for name in WAKE_FIELDS:
+        assert wake[name].shape == (80, 64) and torch.isfinite(wake[name]).all(), name
+
+
+@pytest.mark.parametrize(
+    ("speed", "hull"),
+    [(1.0, Hull(27.0, 8.0, 5.1)), (3.0, Hull(366.0, 51.0, 13.6)), (20.0, Hull(31.0, 7.0, 3.8))],
+)
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_both_solvers_are_finite_at_low_and_high_froude_numbers(speed, hull, dtype):
+    grid = WakeGrid(96, 2.5, dtype, margin=4)
+    single = FFTWakeSolver().solve(hull, speed, 22.5, grid, MU)
+    double_grid = WakeGrid(96, 2.5, torch.float64, margin=4)
+    reference = FFTWakeSolver().solve(hull, speed, 22.5, double_grid, MU)
+    integral = IntegralWakeSolver().solve(hull, speed, 22.5, grid, MU)
+    for name in WAKE_FIELDS:
+        assert torch.isfinite(single[name]).all() and torch.isfinite(integral[name]).all()
+        scale = float(reference[name].norm())
+        assert float((single[name].double() - reference[name]).norm()) <= 1e-4 * scale + 1e-9
+
+
+def test_hull_dimensions_are_validated():
+    with pytest.raises(ParameterError, match=r"hull\.beam = 0\.1 m is outside its valid range"):
+        Hull(100.0, 0.1, 5.0)
