@@ -7,4 +7,5 @@ defaults:
 presets: [fast, standard, reference]
 repeats: 15
 threads: 1
+wakes: true         # also time the wake solvers and a scene with a cached wake
 out_dir: benchmarks/results

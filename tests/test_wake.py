@@ -4,6 +4,7 @@ import pytest
 import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from torch import Tensor
 
 from wakeml.errors import ParameterError
 from wakeml.physics.kelvin import KELVIN_HALF_ANGLE, Hull, kelvin_wavenumber, transverse_wavelength
@@ -77,16 +78,34 @@ def test_integral_solver_is_zero_ahead_and_outside_the_wedge():
     )
 
 
-def test_the_two_solvers_agree_in_the_far_field(fft_wake):
-    # Same physics, same damping: the integral is given the FFT solver's Rayleigh damping.
-    fft = FFTWakeSolver()
-    integral = IntegralWakeSolver(damping=fft.damping(GRID)).solve(PASSENGER, 8.0, 0.0, GRID, MU)
-    x_s, y_s = _frame(GRID)
+def _far_field(grid: WakeGrid, heading_deg: float = 0.0) -> Tensor:
+    x_s, y_s = _frame(grid, heading_deg)
     r, angle = torch.hypot(x_s, y_s), torch.atan2(y_s.abs(), x_s)
-    far = (r > 200.0) & (r < 460.0) & (angle < KELVIN_HALF_ANGLE) & (x_s > 0)
+    return (r > 200.0) & (r < 460.0) & (angle < KELVIN_HALF_ANGLE) & (x_s > 0)
+
+
+def test_the_two_solvers_agree_in_the_far_field():
+    # Same physics, same damping: the integral is given the FFT solver's Rayleigh damping.
+    fft = FFTWakeSolver(compensate_damping=False)
+    damped_fft = fft.solve(PASSENGER, 8.0, 0.0, GRID, MU)
+    integral = IntegralWakeSolver(damping=fft.damping(GRID)).solve(PASSENGER, 8.0, 0.0, GRID, MU)
+    far = _far_field(GRID)
     for name in WAKE_FIELDS:
-        a, b = fft_wake[name][far], integral[name][far]
+        a, b = damped_fft[name][far], integral[name][far]
         assert float((a - b).norm() / b.norm()) < 0.06, name
+
+
+def test_compensated_fft_wake_is_close_to_the_undamped_integral(fft_wake):
+    exact = IntegralWakeSolver().solve(PASSENGER, 8.0, 0.0, GRID, MU)
+    far = _far_field(GRID)
+    damped = FFTWakeSolver(compensate_damping=False).solve(PASSENGER, 8.0, 0.0, GRID, MU)
+    error = float(
+        (fft_wake["elevation"][far] - exact["elevation"][far]).norm() / exact["elevation"][far].norm()
+    )
+    uncompensated = float(
+        (damped["elevation"][far] - exact["elevation"][far]).norm() / exact["elevation"][far].norm()
+    )
+    assert error < 0.12 and error < 0.6 * uncompensated
 
 
 def test_amplitude_scales_linearly_with_beam():

@@ -8,6 +8,7 @@ the inverse transform onto the output grid), timed alone.
 
 import csv
 import io
+import math
 import platform
 import statistics
 import time
@@ -16,11 +17,16 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from torch import Tensor
 
 from wakeml.config import compose_config, to_container
 from wakeml.scene import Scene
 from wakeml.sim_config import SimConfig
 from wakeml.simulator import SarSimulator
+from wakeml.wake import IntegralWakeSolver, scene_offsets, ship_frame
+
+FIGURE_ONE_SHIP = {"ship": "passenger_i", "ship_speed": 8.0, "heading": 45.0}
+"""The seed's Figure 1 ship: Passenger Vessel I at 8 m/s, heading 45 deg."""
 
 
 def machine_description() -> str:
@@ -99,26 +105,93 @@ def bench_preset(preset: str, sim: dict[str, Any], scene: Scene, repeats: int) -
     }
 
 
-def render_markdown(rows: list[dict[str, Any]], machine: str) -> str:
-    """The results as a markdown table, with the machine named."""
-    columns = ["preset", "grid", "precision", "scene_ms", "scene_uncached_ms", "fft_floor_ms", "ratio_to_fft"]
-    stage_columns = [k for k in rows[0] if k.endswith("_ms") and k not in columns]
-    header = columns + stage_columns
-    lines = [
-        f"Machine: {machine}",
-        "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-    ]
+def far_field_error(candidate: Tensor, exact: Tensor, simulator: SarSimulator, heading_deg: float) -> float:
+    """Relative RMS difference of two wake elevations 200-460 m behind the ship, inside the wedge."""
+    dx, dy = scene_offsets(simulator._wake_grid, torch.float64)
+    x_s, y_s = ship_frame(dx, dy, math.radians(heading_deg))
+    r, angle = torch.hypot(x_s, y_s), torch.atan2(y_s.abs(), x_s)
+    far = (r > 200.0) & (r < 460.0) & (angle < math.asin(1.0 / 3.0)) & (x_s > 0)
+    a, b = candidate.double()[far], exact.double()[far]
+    return float((a - b).norm() / b.norm())
+
+
+def bench_wake(
+    preset: str, solver: str, sim: dict[str, Any], scene: Scene, repeats: int, **wake: Any
+) -> dict[str, Any]:
+    """Cost of one wake with ``solver`` on ``preset``'s grid, its distance from the undamped
+    integral, and the cost of a full scene with that wake cached against the same scene with no ship."""
+    settings = {**sim, "fidelity": preset, "grid_size": None, "precision": None}
+    settings["wake"] = {**dict(sim.get("wake") or {}), "solver": solver, **wake}
+    simulator = SarSimulator(settings)
+    ship_scene = Scene(**{**scene.to_dict(), **FIGURE_ONE_SHIP})
+    hull_args = (simulator.hull(ship_scene), ship_scene.ship_speed, ship_scene.heading)
+    relax = simulator.config.radar.relaxation_rate
+
+    def one_wake() -> dict[str, Tensor]:
+        return simulator.wake_solver.solve(*hull_args, simulator._wake_grid, relax)
+
+    wake_s = median_seconds(one_wake, max(1, repeats // 5)) if solver == "fft" else _once(one_wake)
+    exact_solver = IntegralWakeSolver(oversampling=simulator.config.wake.integral_oversampling)
+    exact = exact_solver.solve(*hull_args, simulator._wake_grid, relax)["elevation"]
+    error = far_field_error(one_wake()["elevation"], exact, simulator, ship_scene.heading)
+    seeds = iter(range(10**9))
+    simulator.simulate(ship_scene)  # the wake is cached from here on
+    with_wake = median_seconds(
+        lambda: simulator.simulate(Scene(**{**ship_scene.to_dict(), "seed": next(seeds)})), repeats
+    )
+    without = median_seconds(
+        lambda: simulator.simulate(Scene(**{**scene.to_dict(), "seed": next(seeds)})), repeats
+    )
+    label = solver + (f" (pad {simulator.config.wake.fft_pad})" if solver == "fft" else "")
+    return {
+        "preset": preset,
+        "solver": label,
+        "wake_ms": wake_s * 1e3,
+        "far_field_error": error,
+        "scene_with_cached_wake_ms": with_wake * 1e3,
+        "scene_without_ship_ms": without * 1e3,
+        "ratio": with_wake / without,
+    }
+
+
+def _once(fn: Callable[[], Any]) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def render_table(rows: list[dict[str, Any]]) -> list[str]:
+    """Rows of dicts as markdown table lines."""
+    header = list(rows[0])
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
-        cells = [f"{row[c]:.2f}" if isinstance(row[c], float) else str(row[c]) for c in header]
+        cells = [f"{row[c]:.3g}" if isinstance(row[c], float) else str(row[c]) for c in header]
         lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def render_markdown(rows: list[dict[str, Any]], wake_rows: list[dict[str, Any]], machine: str) -> str:
+    """The results as markdown tables, with the machine named."""
+    lines = [f"Machine: {machine}", "", "Scenes without a ship:", "", *render_table(rows)]
     lines += [
         "",
         "scene_ms: one scene, every layer and all three variants, median over repeats, spectra cached "
         "(they depend on wind and incidence, not on the seed); scene_uncached_ms: the same with no cache; "
         "fft_floor_ms: the bare torch FFTs of that scene; *_ms per stage: where the time goes.",
     ]
+    if wake_rows:
+        lines += [
+            "",
+            "The seed's Figure 1 ship (Passenger Vessel I, 8 m/s, heading 45 deg):",
+            "",
+            *render_table(wake_rows),
+        ]
+        lines += [
+            "",
+            "wake_ms: one wake, computed cold; far_field_error: relative RMS distance of its elevation from the "
+            "undamped far-field integral on the same grid, 200-460 m behind the ship inside the wedge; "
+            "scene_with_cached_wake_ms against scene_without_ship_ms: a full scene once the wake is cached.",
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -127,9 +200,18 @@ def run(overrides: list[str]) -> int:
     cfg = to_container(compose_config("bench", overrides))
     torch.set_num_threads(int(cfg["threads"]))
     scene = Scene.from_mapping(cfg["scene"])
-    rows = [bench_preset(p, cfg["sim"], scene, int(cfg["repeats"])) for p in cfg["presets"]]
+    repeats = int(cfg["repeats"])
+    rows = [bench_preset(p, cfg["sim"], scene, repeats) for p in cfg["presets"]]
+    wake_rows = []
+    if cfg["wakes"]:
+        for preset in cfg["presets"]:
+            solver = SimConfig.from_mapping({**cfg["sim"], "fidelity": preset}).wake_solver
+            wake_rows.append(bench_wake(preset, solver, cfg["sim"], scene, repeats))
+        if "standard" in cfg["presets"]:
+            wake_rows.append(bench_wake("standard", "fft", cfg["sim"], scene, repeats, fft_pad=8))
+            wake_rows.append(bench_wake("standard", "integral", cfg["sim"], scene, repeats))
     machine = machine_description()
-    table = render_markdown(rows, machine)
+    table = render_markdown(rows, wake_rows, machine)
     print(table)
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -140,5 +222,12 @@ def run(overrides: list[str]) -> int:
     for row in rows:
         writer.writerow({**row, "machine": machine})
     (out_dir / "simulator.csv").write_text(buffer.getvalue())
+    if wake_rows:
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=[*wake_rows[0].keys(), "machine"])
+        writer.writeheader()
+        for row in wake_rows:
+            writer.writerow({**row, "machine": machine})
+        (out_dir / "wake.csv").write_text(buffer.getvalue())
     print(f"wrote {out_dir / 'simulator.md'} and {out_dir / 'simulator.csv'}")
     return 0

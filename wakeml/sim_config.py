@@ -44,6 +44,7 @@ class WakeConfig:
         hull_form: ``wigley`` (default) or ``wall_sided``.
         fft_pad: side of the FFT solver's periodic domain, in scenes.
         fft_damping_bins: its Rayleigh damping, in units of that domain's dk.
+        fft_compensate_damping: undo that damping along the track (exp(+eps x) downstream).
         integral_oversampling: theta samples per the phase-derivative minimum.
         integral_damping: the integral solver's Rayleigh damping [1/m] (0: none).
         cache_size: how many wakes to keep; a wake depends on ship, speed and heading only.
@@ -53,6 +54,7 @@ class WakeConfig:
     hull_form: Literal["wigley", "wall_sided"] = "wigley"
     fft_pad: int = 4
     fft_damping_bins: float = 0.5
+    fft_compensate_damping: bool = True
     integral_oversampling: float = 2.0
     integral_damping: float = 0.0
     cache_size: int = 32

@@ -166,7 +166,11 @@ class SarSimulator:
         self._fetch = torch.tensor(config.fetch_m, dtype=self.dtype, device=self.device)
         wake_cfg = config.wake
         self.wake_solver: WakeSolver = (
-            FFTWakeSolver(pad=wake_cfg.fft_pad, damping_bins=wake_cfg.fft_damping_bins)
+            FFTWakeSolver(
+                pad=wake_cfg.fft_pad,
+                damping_bins=wake_cfg.fft_damping_bins,
+                compensate_damping=wake_cfg.fft_compensate_damping,
+            )
             if config.wake_solver == "fft"
             else IntegralWakeSolver(
                 oversampling=wake_cfg.integral_oversampling, damping=wake_cfg.integral_damping
@@ -358,6 +362,11 @@ class SarSimulator:
         depends_on_incidence = "radial_velocity" in pair
         return self._cached(("pair", *pair, incidence_deg if depends_on_incidence else None), build)
 
+    def hull(self, scene: Scene) -> Hull:
+        """The hull of the scene's ship (Table 1 dimensions, the configured form)."""
+        ship = SHIPS[scene.ship]
+        return Hull(ship.length, ship.beam, ship.draft, self.config.wake.hull_form)
+
     def wake(self, scene: Scene) -> dict[str, Tensor]:
         """The scene ship's wake fields on the internal grid (``wakeml.wake.WAKE_FIELDS``), cached.
 
@@ -368,10 +377,12 @@ class SarSimulator:
         if key in self._wakes:
             self._wakes.move_to_end(key)
             return self._wakes[key]
-        ship = SHIPS[scene.ship]
-        hull = Hull(ship.length, ship.beam, ship.draft, self.config.wake.hull_form)
         fields = self.wake_solver.solve(
-            hull, scene.ship_speed, scene.heading, self._wake_grid, self.config.radar.relaxation_rate
+            self.hull(scene),
+            scene.ship_speed,
+            scene.heading,
+            self._wake_grid,
+            self.config.radar.relaxation_rate,
         )
         if self.config.wake.cache_size > 0:
             self._wakes[key] = fields

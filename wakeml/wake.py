@@ -123,10 +123,14 @@ class FFTWakeSolver:
     Attributes:
         pad: side of the periodic domain in scenes.
         damping_bins: Rayleigh damping epsilon in units of the domain's dk = 2 pi / (pad L).
+        compensate_damping: multiply the wake by exp(+eps x_s) downstream, which undoes
+            the damping of the transverse waves exactly (exp(-eps sec(theta) p) is
+            exp(-eps x_s) at theta = 0) and most of that of the divergent ones.
     """
 
     pad: int = 4
     damping_bins: float = 0.5
+    compensate_damping: bool = True
 
     def damping(self, grid: WakeGrid) -> float:
         """epsilon [1/m]."""
@@ -171,6 +175,11 @@ class FFTWakeSolver:
             field = torch.fft.irfft2(full, s=(m, m), norm="forward") / area
             # Rows -margin..-1 of the scene are the periodic domain's last rows.
             fields[name] = torch.roll(field, grid.margin, dims=0)[: grid.rows, : grid.size]
+        if self.compensate_damping:
+            dx, dy = scene_offsets(grid, dtype)
+            x_s, _ = ship_frame(dx, dy, heading)
+            gain = torch.exp(eps * x_s.clamp_min(0.0))
+            fields = {name: field * gain for name, field in fields.items()}
         return _finish(fields, grid, hull, heading)
 
 
@@ -188,16 +197,24 @@ class IntegralWakeSolver:
     damping: float = 0.0
     chunk: int = 1024
 
-    def theta_samples(self, speed: float, grid: WakeGrid, extent_x: float, extent_y: float) -> Tensor:
-        """Midpoints of the theta grid [rad] the phase-derivative rule asks for (§3.6)."""
+    def theta_samples(
+        self, speed: float, grid: WakeGrid, extent_x: float, extent_y: float
+    ) -> tuple[Tensor, Tensor]:
+        """Angles theta [rad] and their weights d theta for the integral (§3.6).
+
+        Sampled uniformly in t = tan(theta), where the phase k0 sqrt(1 + t^2)(x + y t)
+        grows only linearly with t, at the step the phase-derivative rule asks for
+        over the evaluated pixels (|x| <= extent_x, |y| <= extent_y).
+        """
         k0 = kelvin_wavenumber(speed)
-        theta_max = math.acos(math.sqrt(k0 / grid.nyquist))
-        sec, tan = 1.0 / math.cos(theta_max), math.tan(theta_max)
-        slope = k0 * (extent_x * sec * tan + extent_y * (sec * tan * tan + sec**3))
+        t_max = math.tan(math.acos(math.sqrt(k0 / grid.nyquist)))
+        root = math.sqrt(1.0 + t_max * t_max)
+        slope = k0 * (t_max / root * (extent_x + extent_y * t_max) + extent_y * root)  # max |d phase / dt|
         step = math.pi / (self.oversampling * max(slope, 1e-12))
-        count = max(2, math.ceil(2.0 * theta_max / step))
-        edges = torch.linspace(-theta_max, theta_max, count + 1, dtype=torch.float64)
-        return 0.5 * (edges[1:] + edges[:-1])
+        count = max(2, math.ceil(2.0 * t_max / step))
+        edges = torch.linspace(-t_max, t_max, count + 1, dtype=torch.float64)
+        t = 0.5 * (edges[1:] + edges[:-1])
+        return torch.atan(t), (edges[1:] - edges[:-1]) / (1.0 + t * t)
 
     def solve(
         self, hull: Hull, speed: float, heading_deg: float, grid: WakeGrid, relaxation_rate: float
@@ -217,8 +234,9 @@ class IntegralWakeSolver:
         if index.numel() == 0:
             return _finish(zeros, grid, hull, heading)
         xs, ys = x_s.reshape(-1)[index], y_s.reshape(-1)[index]
-        theta = self.theta_samples(speed, grid, float(xs.abs().max()), float(ys.abs().max())).to(grid.device)
-        factors = self._factors(theta, hull, speed, heading, grid, relaxation_rate)
+        theta, weight = self.theta_samples(speed, grid, float(xs.abs().max()), float(ys.abs().max()))
+        theta, weight = theta.to(grid.device), weight.to(grid.device)
+        factors = self._factors(theta, weight, hull, speed, heading, grid, relaxation_rate)
         sec, tan = 1.0 / torch.cos(theta), torch.tan(theta)
         values = torch.empty(index.numel(), len(WAKE_FIELDS), dtype=torch.float64, device=grid.device)
         for start in range(0, index.numel(), self.chunk):
@@ -226,10 +244,10 @@ class IntegralWakeSolver:
             y = ys[start : start + self.chunk, None]
             p_over_cos = x + y * tan  # p / cos(theta)
             phase = k0 * sec * p_over_cos
-            weight = (p_over_cos > 0).to(torch.float64)
+            magnitude = (p_over_cos > 0).to(torch.float64)
             if self.damping > 0:
-                weight = weight * torch.exp(-self.damping * p_over_cos)
-            waves = torch.polar(weight, phase)
+                magnitude = magnitude * torch.exp(-self.damping * p_over_cos)
+            waves = torch.polar(magnitude, phase)
             values[start : start + self.chunk] = (waves @ factors).real
         out = {}
         for i, name in enumerate(WAKE_FIELDS):
@@ -239,14 +257,20 @@ class IntegralWakeSolver:
         return _finish(out, grid, hull, heading)
 
     def _factors(
-        self, theta: Tensor, hull: Hull, speed: float, heading: float, grid: WakeGrid, relaxation_rate: float
+        self,
+        theta: Tensor,
+        weight: Tensor,
+        hull: Hull,
+        speed: float,
+        heading: float,
+        grid: WakeGrid,
+        relaxation_rate: float,
     ) -> Tensor:
         """Per-theta complex weights (n_theta, fields): amplitude, taper, d theta and each field's factor (K7-K9)."""
         k0 = kelvin_wavenumber(speed)
         sec, tan = 1.0 / torch.cos(theta), torch.tan(theta)
-        step = theta[1] - theta[0]
         amplitude = (
-            1j * free_wave_amplitude(theta, hull, speed) * band_taper(k0 * sec * sec, grid.nyquist) * step
+            1j * free_wave_amplitude(theta, hull, speed) * band_taper(k0 * sec * sec, grid.nyquist) * weight
         )
         k_along, k_across = k0 * sec, k0 * sec * tan  # ship-frame wavevector on the dispersion curve
         c, s = math.cos(heading), math.sin(heading)

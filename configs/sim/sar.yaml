@@ -42,6 +42,7 @@ wake:
   hull_form: wigley         # wigley | wall_sided
   fft_pad: 4
   fft_damping_bins: 0.5
+  fft_compensate_damping: true
   integral_oversampling: 2.0
   integral_damping: 0.0
   cache_size: 32
