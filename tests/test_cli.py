@@ -95,3 +95,21 @@ def test_bad_overrides_exit_2_with_the_reason(override, message, capsys, tmp_pat
 def test_usage_and_unknown_verb(capsys):
     assert main([]) == 0 and "simulate" in capsys.readouterr().out
     assert main(["train"]) == 2 and "unknown verb" in capsys.readouterr().err
+
+
+def test_simulate_a_ship_writes_its_wake(tmp_path):
+    out = tmp_path / "ship.npz"
+    overrides = ["scene.ship=hsc_ii", "scene.ship_speed=10", "scene.heading=90", f"out={out}"]
+    assert main(["simulate", *SMALL, *overrides]) == 0
+    with np.load(out) as data:
+        assert np.abs(data["wake_elevation"]).max() > 0.01
+        assert json.loads(str(data["params"]))["scene"]["ship"] == "hsc_ii"
+
+
+def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
+    assert main(["bench", "presets=[fast]", "repeats=1", f"out_dir={tmp_path}"]) == 0
+    text = (tmp_path / "simulator.md").read_text()
+    assert "| fast |" in text and "ratio_to_fft" in text and "far_field_error" in text
+    assert (tmp_path / "simulator.csv").read_text().startswith("preset,")
+    assert (tmp_path / "wake.csv").read_text().startswith("preset,solver,")
+    assert "Machine:" in capsys.readouterr().out
