@@ -7,12 +7,13 @@ from hypothesis import strategies as st
 
 from wakeml import SarSimulator, Scene
 from wakeml.errors import ParameterError
-from wakeml.scene import SCENE_RANGES
+from wakeml.scene import MIN_SHIP_SPEED, SCENE_RANGES
+from wakeml.ships import SHIPS
 
 from .conftest import SMALL_SIM
 
 FLOAT32_TOLERANCE = 1e-4
-"""Relative L2 distance float32 may have from float64, per layer (measured: ~1e-6 to 1e-5)."""
+"""Relative L2 distance float32 may have from float64, per layer (measured: up to 3e-5, with ships)."""
 
 ELEVATION_FLOOR_M = 1e-6
 """Below this RMS the resolved sea is flat (its peak is off the grid) and float32 may flush it to 0."""
@@ -36,6 +37,9 @@ def _in(key: str) -> st.SearchStrategy[float]:
 
 scenes = st.builds(
     Scene,
+    ship=st.sampled_from(["none", *SHIPS]),
+    ship_speed=st.floats(MIN_SHIP_SPEED, SCENE_RANGES["ship_speed"][1]),
+    heading=_in("heading"),
     wind_speed=_in("wind_speed"),
     wind_dir=_in("wind_dir"),
     incidence=_in("incidence"),
@@ -56,6 +60,10 @@ def test_layers_are_finite_and_non_negative_and_float32_agrees_with_float64(scen
         reference = double[name]
         distance = float((single[name].double() - reference).norm() / reference.norm().clamp_min(1e-300))
         assert distance < FLOAT32_TOLERANCE, (name, distance)
+    wake = double["wake_elevation"]
+    assert torch.isfinite(single["wake_elevation"]).all() and torch.isfinite(wake).all()
+    wake_gap = float((single["wake_elevation"].double() - wake).norm())
+    assert wake_gap <= FLOAT32_TOLERANCE * float(wake.norm()) + 1e-9
     elevation = double["sea_elevation"]
     assert torch.isfinite(single["sea_elevation"]).all() and torch.isfinite(elevation).all()
     gap = float((single["sea_elevation"].double() - elevation).pow(2).mean().sqrt())

@@ -141,8 +141,11 @@ class FFTWakeSolver:
     ) -> dict[str, Tensor]:
         m, spacing, dtype = self.pad * grid.size, grid.spacing, grid.dtype
         heading = math.radians(heading_deg)
-        kx = 2.0 * math.pi * torch.fft.fftfreq(m, d=spacing, dtype=dtype, device=grid.device)[:, None]
-        ky = 2.0 * math.pi * torch.fft.rfftfreq(m, d=spacing, dtype=dtype, device=grid.device)[None, :]
+        # The spectrum is built in float64 whatever the working precision: near the dispersion
+        # pole k0 k - k_x^2 cancels, and the shift phases k . X0 reach 10^3 rad.
+        wide = torch.float64
+        kx = 2.0 * math.pi * torch.fft.fftfreq(m, d=spacing, dtype=wide, device=grid.device)[:, None]
+        ky = 2.0 * math.pi * torch.fft.rfftfreq(m, d=spacing, dtype=wide, device=grid.device)[None, :]
         k = torch.hypot(kx, ky)
         c, s = math.cos(heading), math.sin(heading)
         k_along = -(kx * c + ky * s)  # ship-frame k_x: the stream flows towards the ship's stern
@@ -158,6 +161,8 @@ class FFTWakeSolver:
         centre = 0.5 * grid.size * spacing
         phase = -(kx + ky) * centre  # e^{-i k . X0}, X0 = (centre, centre)
         spectrum = spectrum * torch.polar(band_taper(k, grid.nyquist), phase)
+        spectrum = spectrum.to(torch.complex128 if dtype == torch.float64 else torch.complex64)
+        kx, ky, k = kx.to(dtype), ky.to(dtype), k.to(dtype)
         omega = speed * (kx * c + ky * s)  # k . V_s, the wake's own frequency (K6)
         k_safe = k.clamp_min(0.5 * dk)
         transfers = {
