@@ -5,23 +5,11 @@ import sys
 import numpy as np
 import pytest
 
+from wakeml import LAYERS
 from wakeml.cli import main
 
 SMALL = ["sim.scene_size_m=240", "sim.grid_size=96", "sim.output_size=57"]
-NPZ_KEYS = {
-    "sea_elevation",
-    "wake_elevation",
-    "grid_spacing_m",
-    "nrcs",
-    "intensity",
-    "noisy_intensity",
-    "denoised_intensity",
-    "image",
-    "noisy",
-    "denoised",
-    "pixel_spacing_m",
-    "params",
-}
+NPZ_KEYS = {*LAYERS, "grid_spacing_m", "pixel_spacing_m", "params"}
 
 
 def test_simulate_from_the_real_command_line(tmp_path):

@@ -102,7 +102,10 @@ def test_a_batch_equals_single_calls_bitwise(sim):
         Scene(seed=2, wind_speed=6.0, wind_dir=135.0, incidence=32.5),
         Scene(seed=3, wind_speed=9.0, wind_dir=270.0, incidence=45.0),
     ]
-    simulator = SarSimulator(sim)
+    _assert_batch_equals_singles(SarSimulator(sim), scenes)
+
+
+def _assert_batch_equals_singles(simulator: SarSimulator, scenes: list[Scene]) -> None:
     batch = simulator.simulate(scenes)
     for i, scene in enumerate(scenes):
         single = simulator.simulate(scene)
@@ -200,12 +203,7 @@ def test_a_wake_is_computed_once_and_only_for_ships(small_sim, monkeypatch):
 
 def test_a_mixed_batch_equals_single_calls(small_sim):
     scenes = [Scene(seed=1), Scene(seed=2, ship="fishing_ii", ship_speed=6.0, heading=200.0, wind_speed=6.0)]
-    simulator = SarSimulator(small_sim)
-    batch = simulator.simulate(scenes)
-    for i, scene in enumerate(scenes):
-        single = simulator.simulate(scene)
-        for name in LAYERS:
-            assert torch.equal(batch[name][i], single[name][0]), (name, i)
+    _assert_batch_equals_singles(SarSimulator(small_sim), scenes)
 
 
 def test_figure_one_case_shows_a_visible_wake():

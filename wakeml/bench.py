@@ -195,6 +195,16 @@ def render_markdown(rows: list[dict[str, Any]], wake_rows: list[dict[str, Any]],
     return "\n".join(lines) + "\n"
 
 
+def write_csv(rows: list[dict[str, Any]], path: Path, machine: str) -> None:
+    """Rows of dicts as CSV, each with the machine named."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=[*rows[0].keys(), "machine"])
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({**row, "machine": machine})
+    path.write_text(buffer.getvalue())
+
+
 def run(overrides: list[str]) -> int:
     """Compose ``bench.yaml`` with ``overrides``, run, print and write the tables."""
     cfg = to_container(compose_config("bench", overrides))
@@ -216,18 +226,8 @@ def run(overrides: list[str]) -> int:
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "simulator.md").write_text(table)
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=[*rows[0].keys(), "machine"])
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({**row, "machine": machine})
-    (out_dir / "simulator.csv").write_text(buffer.getvalue())
+    write_csv(rows, out_dir / "simulator.csv", machine)
     if wake_rows:
-        buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=[*wake_rows[0].keys(), "machine"])
-        writer.writeheader()
-        for row in wake_rows:
-            writer.writerow({**row, "machine": machine})
-        (out_dir / "wake.csv").write_text(buffer.getvalue())
+        write_csv(wake_rows, out_dir / "wake.csv", machine)
     print(f"wrote {out_dir / 'simulator.md'} and {out_dir / 'simulator.csv'}")
     return 0
