@@ -5,6 +5,7 @@ import torch
 
 from wakeml import LAYERS, SarSimulator, Scene, SimConfig, simulate
 from wakeml.errors import ParameterError
+from wakeml.physics.speckle import GammaSpeckle
 from wakeml.sim_config import FIDELITY_PRESETS
 
 from .conftest import SMALL_SIM
@@ -118,7 +119,7 @@ def test_noise_free_requests_never_call_the_speckle_model(small_sim, monkeypatch
     calls = []
 
     class Spy:
-        noise_cv2 = 1.0
+        statistics = GammaSpeckle(1.0).statistics
 
         def __call__(self, intensity, generators):
             calls.append(len(generators))
@@ -244,7 +245,7 @@ def test_fidelity_presets():
     [
         ({"fidelity": "ultra"}, "sim.fidelity = 'ultra' is not one of: fast, standard, reference"),
         ({"grid_size": 256}, "coarser than the 3.3 m resolution"),
-        ({"spectrum": "foo"}, "sim.spectrum = 'foo' is not one of"),
+        ({"spectrum": "foo"}, "sim.spectrum = 'foo' is not installed; installed in wakeml.spectra: elfouhaily (wakeml)"),
         ({"colour": 1}, "unknown key(s) ['sim.colour']"),
         ({"radar": {"polarisation": "HV"}}, "sim.radar.polarisation = 'HV' is not one of: HH, VV"),
         ({"fetch_m": 10.0}, "sim.fetch_m = 10.0 m is outside its valid range"),

@@ -177,7 +177,6 @@ class SimConfig:
     cache_size: int = 64
 
     def __post_init__(self) -> None:
-        check_choice("sim.name", self.name, ["sar"])
         check_choice("sim.fidelity", self.fidelity, list(FIDELITY_PRESETS))
         if self.grid_size is not None:
             check_range("sim.grid_size", self.grid_size, 64, 4096)

@@ -14,6 +14,7 @@ of average return is 1 and eq. (2) compresses the bright half logarithmically,
 as the seed's normalisation intends (on a raw NRCS, far below 1, it never would).
 """
 
+import json
 import math
 import time
 from collections import OrderedDict
@@ -25,7 +26,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from wakeml.components import build_component
+from wakeml import plugins
 from wakeml.errors import ParameterError
 from wakeml.physics import bunching, radar, resolution, surface
 from wakeml.physics.dispersion import angular_frequency
@@ -131,12 +132,12 @@ class SarSimulator:
         self.config = config
         self.device = torch.device(device)
         self.dtype = config.dtype
-        self.spectrum = build_component("spectrum", config.spectrum, config.component_params(config.spectrum))
-        self.spreading = build_component(
+        self.spectrum = plugins.build("spectrum", config.spectrum, config.component_params(config.spectrum))
+        self.spreading = plugins.build(
             "spreading", config.spreading, config.component_params(config.spreading)
         )
-        self.speckle = build_component("speckle", config.speckle, config.component_params(config.speckle))
-        self.denoiser = build_component("denoiser", config.denoiser, config.component_params(config.denoiser))
+        self.speckle = plugins.build("speckle", config.speckle, config.component_params(config.speckle))
+        self.denoiser = plugins.build("denoiser", config.denoiser, config.component_params(config.denoiser))
         self.k_e = radar.radar_wavenumber(config.radar.frequency_hz)
         n, spacing = config.resolved_grid_size, config.grid_spacing_m
         self.band = surface.carried_band(n, spacing)
@@ -282,7 +283,7 @@ class SarSimulator:
             layers["noisy_intensity"] = self._timed("speckle", self.speckle, layers["intensity"], generators)
         if plan.runs("denoise"):
             layers["denoised_intensity"] = self._timed(
-                "denoise", self.denoiser, layers["noisy_intensity"], self.speckle.noise_cv2
+                "denoise", self.denoiser, layers["noisy_intensity"], self.speckle.statistics
             )
         if plan.runs("normalise"):
             start = time.perf_counter()
@@ -583,13 +584,13 @@ _SIMULATORS: OrderedDict[str, SarSimulator] = OrderedDict()
 def get_simulator(
     sim: SimConfig | dict[str, Any] | None = None, device: torch.device | str = "cpu"
 ) -> SarSimulator:
-    """A simulator for these settings, reused across calls (its spectrum cache with it)."""
+    """A simulator for these settings (``sim.name`` picks it from ``wakeml.simulators``),
+    reused across calls with its caches."""
     config = sim if isinstance(sim, SimConfig) else SimConfig.from_mapping(sim)
-    import json
-
     key = json.dumps([config.to_dict(), str(torch.device(device))], sort_keys=True, default=str)
     if key not in _SIMULATORS:
-        _SIMULATORS[key] = SarSimulator(config, device)
+        factory = plugins.load(plugins.resolve("simulator", config.name))
+        _SIMULATORS[key] = factory(config, device)
         while len(_SIMULATORS) > 4:
             _SIMULATORS.popitem(last=False)
     return _SIMULATORS[key]

@@ -32,7 +32,7 @@ def _step_image(looks: float = 1.0):
 )
 def test_filters_reduce_speckle_on_flat_areas_and_keep_an_edge(denoiser):
     _clean, noisy = _step_image()
-    out = denoiser(noisy, GammaSpeckle(1.0).noise_cv2)
+    out = denoiser(noisy, GammaSpeckle(1.0).statistics)
     flat = (slice(None), slice(8, 88), slice(4, 40))
     assert float(out[flat].var()) < 0.5 * float(noisy[flat].var())
     # The edge stays where it was: the jump between columns 46 and 50 keeps most of its height.

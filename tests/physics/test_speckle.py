@@ -79,3 +79,23 @@ def test_speckle_is_reproducible_per_generator_and_keeps_dtype():
     assert a.dtype == torch.float32 and torch.equal(a, b) and not torch.equal(a[0], a[1])
     with pytest.raises(ValueError, match="generators"):
         speckle.KSpeckle()(image, [torch.Generator()])
+
+
+def test_noise_statistics_of_the_models():
+    k = speckle.KSpeckle(looks=1.0, nu=4.0).statistics
+    assert k.cv2 == pytest.approx(1.5)
+    assert k.log_mean == pytest.approx(-0.57722 + speckle.log_speckle_moments(4.0)[0], abs=1e-5)
+    assert k.log_variance == pytest.approx(1.64493 + speckle.log_speckle_moments(4.0)[1], abs=1e-5)
+    sample = speckle.KSpeckle(looks=1.0, nu=4.0)(
+        torch.ones(1, 800, 800, dtype=torch.float64), [torch.Generator().manual_seed(9)]
+    )
+    assert float(sample.log().mean()) == pytest.approx(k.log_mean, abs=0.01)
+    assert float(sample.log().var()) == pytest.approx(k.log_variance, rel=0.02)
+    assert speckle.GammaSpeckle(looks=4).statistics.log_variance == pytest.approx(0.28382, abs=1e-5)
+
+
+def test_speckle_parameters_are_validated():
+    from wakeml.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=r"sim\.components\.k\.looks"):
+        speckle.KSpeckle(looks=0.5)

@@ -14,6 +14,9 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+from wakeml.errors import ParameterError, check_choice, check_range
+from wakeml.physics.speckle import NoiseStatistics
+
 BorderMode = Literal["reflect", "mirror", "nearest", "wrap", "constant"]
 
 
@@ -21,8 +24,8 @@ BorderMode = Literal["reflect", "mirror", "nearest", "wrap", "constant"]
 class Denoiser(Protocol):
     """What the simulator needs from a denoiser."""
 
-    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
-        """Denoised (B, H, W) intensity; ``noise_cv2`` is the speckle's squared coefficient of variation."""
+    def __call__(self, noisy: Tensor, noise: NoiseStatistics) -> Tensor:
+        """Denoised (B, H, W) intensity, same shape and dtype; ``noise`` describes the speckle."""
         ...
 
 
@@ -171,6 +174,15 @@ def frost_filter(image: Tensor, size: int = 7, damping: float = 2.0, mode: Borde
     return (weights * windows).sum(-1) / weights.sum(-1)
 
 
+def _check_params(name: str, size: int, border: str) -> None:
+    check_range(f"sim.components.{name}.size", size, 1, 31, "px")
+    if int(size) != size or size % 2 == 0:
+        raise ParameterError(f"sim.components.{name}.size = {size!r} is not an odd number of pixels")
+    check_choice(
+        f"sim.components.{name}.border", border, ["reflect", "mirror", "nearest", "wrap", "constant"]
+    )
+
+
 @dataclass(frozen=True)
 class Median:
     """The seed's 5 x 5 median filter (D0)."""
@@ -178,7 +190,10 @@ class Median:
     size: int = 5
     border: BorderMode = "reflect"
 
-    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
+    def __post_init__(self) -> None:
+        _check_params("median", self.size, self.border)
+
+    def __call__(self, noisy: Tensor, noise: NoiseStatistics) -> Tensor:
         return median_filter(noisy, self.size, self.border)
 
 
@@ -189,8 +204,11 @@ class Lee:
     size: int = 7
     border: BorderMode = "reflect"
 
-    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
-        return lee_filter(noisy, noise_cv2, self.size, self.border)
+    def __post_init__(self) -> None:
+        _check_params("lee", self.size, self.border)
+
+    def __call__(self, noisy: Tensor, noise: NoiseStatistics) -> Tensor:
+        return lee_filter(noisy, noise.cv2, self.size, self.border)
 
 
 @dataclass(frozen=True)
@@ -201,7 +219,11 @@ class Frost:
     damping: float = 2.0
     border: BorderMode = "reflect"
 
-    def __call__(self, noisy: Tensor, noise_cv2: float) -> Tensor:
+    def __post_init__(self) -> None:
+        _check_params("frost", self.size, self.border)
+        check_range("sim.components.frost.damping", self.damping, 0.0, 100.0)
+
+    def __call__(self, noisy: Tensor, noise: NoiseStatistics) -> Tensor:
         return frost_filter(noisy, self.size, self.damping, self.border)
 
 

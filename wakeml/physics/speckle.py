@@ -14,14 +14,31 @@ import torch
 from scipy import special
 from torch import Tensor
 
+from wakeml.errors import check_range
+
+
+@dataclass(frozen=True)
+class NoiseStatistics:
+    """What a denoiser may know of the unit-mean multiplicative noise (N3, N4).
+
+    Attributes:
+        cv2: squared coefficient of variation Var(noise) / E(noise)^2.
+        log_mean: E[ln noise].
+        log_variance: Var[ln noise].
+    """
+
+    cv2: float
+    log_mean: float
+    log_variance: float
+
 
 @runtime_checkable
 class SpeckleModel(Protocol):
     """What the simulator needs from a speckle model."""
 
     @property
-    def noise_cv2(self) -> float:
-        """Squared coefficient of variation Var(noise)/E(noise)^2 of the unit-mean multiplicative noise."""
+    def statistics(self) -> NoiseStatistics:
+        """Statistics of the model's unit-mean multiplicative noise."""
         ...
 
     def __call__(self, intensity: Tensor, generators: Sequence[torch.Generator]) -> Tensor:
@@ -110,9 +127,18 @@ class KSpeckle:
     looks: float = 1.0
     nu: float = 10.0
 
+    def __post_init__(self) -> None:
+        check_range("sim.components.k.looks", self.looks, 1.0, 1000.0)
+        check_range("sim.components.k.nu", self.nu, 0.1, 1e4)
+
     @property
-    def noise_cv2(self) -> float:
-        return k_noise_cv2(self.looks, self.nu)
+    def statistics(self) -> NoiseStatistics:
+        """Texture and speckle are independent, so their log moments add (N4)."""
+        speckle_mean, speckle_var = log_speckle_moments(self.looks)
+        texture_mean, texture_var = log_speckle_moments(self.nu)
+        return NoiseStatistics(
+            k_noise_cv2(self.looks, self.nu), speckle_mean + texture_mean, speckle_var + texture_var
+        )
 
     def __call__(self, intensity: Tensor, generators: Sequence[torch.Generator]) -> Tensor:
         return _per_scene(intensity, generators, (self.nu, self.looks))
@@ -124,9 +150,12 @@ class GammaSpeckle:
 
     looks: float = 1.0
 
+    def __post_init__(self) -> None:
+        check_range("sim.components.gamma.looks", self.looks, 1.0, 1000.0)
+
     @property
-    def noise_cv2(self) -> float:
-        return 1.0 / self.looks
+    def statistics(self) -> NoiseStatistics:
+        return NoiseStatistics(1.0 / self.looks, *log_speckle_moments(self.looks))
 
     def __call__(self, intensity: Tensor, generators: Sequence[torch.Generator]) -> Tensor:
         return _per_scene(intensity, generators, (self.looks,))

@@ -12,6 +12,7 @@ from typing import Literal, Protocol, runtime_checkable
 import torch
 from torch import Tensor
 
+from wakeml.errors import check_choice, check_range
 from wakeml.physics.constants import GRAVITY
 from wakeml.physics.dispersion import phase_speed
 
@@ -165,6 +166,10 @@ class Jonswap:
     gamma: float = 3.3
     peak_law: Literal["textbook", "hasselmann"] = "textbook"
     clamp_to_fully_developed: bool = False
+
+    def __post_init__(self) -> None:
+        check_range("sim.components.jonswap.gamma", self.gamma, 1.0, 10.0)
+        check_choice("sim.components.jonswap.peak_law", self.peak_law, ["textbook", "hasselmann"])
 
     def peak_angular_frequency(self, wind_speed: Tensor, fetch: Tensor) -> Tensor:
         """omega_p [rad/s] (S4), clamped if ``clamp_to_fully_developed``."""

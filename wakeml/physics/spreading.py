@@ -12,6 +12,7 @@ from typing import Protocol, runtime_checkable
 import torch
 from torch import Tensor
 
+from wakeml.errors import check_range
 from wakeml.physics.constants import GRAVITY
 
 
@@ -68,6 +69,9 @@ class Cos2s:
     """Longuet-Higgins cos-2s with a fixed s (the seed's s = 8)."""
 
     s: float = 8.0
+
+    def __post_init__(self) -> None:
+        check_range("sim.components.cos2s.s", self.s, 0.0, 1000.0)
 
     def __call__(self, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
         return cos2s_spreading(phi, self.s)
