@@ -245,7 +245,10 @@ def test_fidelity_presets():
     [
         ({"fidelity": "ultra"}, "sim.fidelity = 'ultra' is not one of: fast, standard, reference"),
         ({"grid_size": 256}, "coarser than the 3.3 m resolution"),
-        ({"spectrum": "foo"}, "sim.spectrum = 'foo' is not installed; installed in wakeml.spectra: elfouhaily (wakeml)"),
+        (
+            {"spectrum": "foo"},
+            "sim.spectrum = 'foo' is not installed; installed in wakeml.spectra: elfouhaily (wakeml)",
+        ),
         ({"colour": 1}, "unknown key(s) ['sim.colour']"),
         ({"radar": {"polarisation": "HV"}}, "sim.radar.polarisation = 'HV' is not one of: HH, VV"),
         ({"fetch_m": 10.0}, "sim.fetch_m = 10.0 m is outside its valid range"),

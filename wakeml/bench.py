@@ -19,7 +19,9 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from wakeml import plugins
 from wakeml.config import compose_config, to_container
+from wakeml.errors import ParameterError
 from wakeml.scene import Scene
 from wakeml.sim_config import SimConfig
 from wakeml.simulator import SarSimulator
@@ -154,6 +156,41 @@ def bench_wake(
     }
 
 
+def bench_denoisers(
+    sim: dict[str, Any], scene: Scene, repeats: int, names: list[str]
+) -> list[dict[str, Any]]:
+    """The denoise stage per denoiser on the standard preset, and what resolving it by name costs.
+
+    Components are resolved once, when a simulator is built, never per scene or pixel.
+    """
+    rows = []
+    for name in names:
+        try:
+            plugins.resolve("denoiser", name)
+        except ParameterError:
+            continue  # not installed here (e.g. the wakeml-bm3d plugin)
+        lookup = median_seconds(lambda n=name: plugins.build("denoiser", n), 50)
+        simulator = SarSimulator({**sim, "fidelity": "standard", "denoiser": name})
+        seeds = iter(range(10**9))
+        stage: list[float] = []
+
+        def one(simulator: SarSimulator = simulator, stage: list[float] = stage, seeds: Any = seeds) -> None:
+            simulator.simulate(Scene(**{**scene.to_dict(), "seed": next(seeds)}), outputs=["denoised"])
+            stage.append(simulator.timings["denoise"])
+
+        heavy = plugins.resolve("denoiser", name).package != plugins.OWN_PACKAGE
+        median_seconds(one, 2 if heavy else repeats)
+        rows.append(
+            {
+                "denoiser": name,
+                "package": plugins.resolve("denoiser", name).package,
+                "denoise_ms_per_scene": statistics.median(stage) * 1e3,
+                "resolve_and_build_us": lookup * 1e6,
+            }
+        )
+    return rows
+
+
 def _once(fn: Callable[[], Any]) -> float:
     start = time.perf_counter()
     fn()
@@ -170,7 +207,12 @@ def render_table(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
-def render_markdown(rows: list[dict[str, Any]], wake_rows: list[dict[str, Any]], machine: str) -> str:
+def render_markdown(
+    rows: list[dict[str, Any]],
+    wake_rows: list[dict[str, Any]],
+    machine: str,
+    denoiser_rows: list[dict[str, Any]] | None = None,
+) -> str:
     """The results as markdown tables, with the machine named."""
     lines = [f"Machine: {machine}", "", "Scenes without a ship:", "", *render_table(rows)]
     lines += [
@@ -191,6 +233,13 @@ def render_markdown(rows: list[dict[str, Any]], wake_rows: list[dict[str, Any]],
             "wake_ms: one wake, computed cold; far_field_error: relative RMS distance of its elevation from the "
             "undamped far-field integral on the same grid, 200-460 m behind the ship inside the wedge; "
             "scene_with_cached_wake_ms against scene_without_ship_ms: a full scene once the wake is cached.",
+        ]
+    if denoiser_rows:
+        lines += ["", "Denoisers (standard preset, one 227 x 227 scene):", "", *render_table(denoiser_rows)]
+        lines += [
+            "",
+            "denoise_ms_per_scene: the denoise stage, median over repeats; resolve_and_build_us: looking the "
+            "component up by name in the registry and building it, which happens once per simulator.",
         ]
     return "\n".join(lines) + "\n"
 
@@ -220,8 +269,11 @@ def run(overrides: list[str]) -> int:
         if "standard" in cfg["presets"]:
             wake_rows.append(bench_wake("standard", "fft", cfg["sim"], scene, repeats, fft_pad=8))
             wake_rows.append(bench_wake("standard", "integral", cfg["sim"], scene, repeats))
+    denoiser_rows = (
+        bench_denoisers(cfg["sim"], scene, repeats, list(cfg["denoisers"])) if cfg["denoisers"] else []
+    )
     machine = machine_description()
-    table = render_markdown(rows, wake_rows, machine)
+    table = render_markdown(rows, wake_rows, machine, denoiser_rows)
     print(table)
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)

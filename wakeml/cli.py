@@ -4,12 +4,14 @@ import sys
 from collections.abc import Callable, Sequence
 
 from wakeml.errors import ParameterError
+from wakeml.plugins import PluginError
 
 USAGE = """usage: python -m wakeml VERB [key=value ...]
 
 verbs:
   simulate   simulate one scene; writes out=scene.npz (and png=FILE)
   bench      time the simulator per fidelity preset against its FFT floor
+  plugins    list the registered components: group, name, package, version
 
 Overrides are Hydra's, e.g. scene.wind_speed=6 sim.fidelity=reference png=scene.png.
 """
@@ -27,7 +29,13 @@ def _bench(overrides: list[str]) -> int:
     return run(overrides)
 
 
-VERBS: dict[str, Callable[[list[str]], int]] = {"simulate": _simulate, "bench": _bench}
+def _plugins(overrides: list[str]) -> int:
+    from wakeml.commands.plugins import run
+
+    return run(overrides)
+
+
+VERBS: dict[str, Callable[[list[str]], int]] = {"simulate": _simulate, "bench": _bench, "plugins": _plugins}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -42,6 +50,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return VERBS[verb](overrides)
-    except ParameterError as error:
+    except (ParameterError, PluginError) as error:
         print(f"wakeml {verb}: {error}", file=sys.stderr)
         return 2
