@@ -10,3 +10,9 @@ threads: 1
 wakes: true         # also time the wake solvers and a scene with a cached wake
 denoisers: [median, lee, frost, bm3d]   # the denoise stage of each installed one
 out_dir: benchmarks/results
+data_bench:          # streamed data against AlexNet training speed (steps: 0 skips it)
+  fidelity: standard
+  batch_size: 16
+  steps: 4
+  workers: [0, 1, 2]
+  threads: null      # training threads; null: torch's choice

@@ -289,3 +289,10 @@ def test_vv_is_brighter_than_hh_at_45_degrees(small_sim):
 
 def test_small_sim_is_used_by_the_suite():
     assert SMALL_SIM["scene_size_m"] / SMALL_SIM["grid_size"] < 3.3
+
+
+def test_scenes_sharing_a_wake_keep_their_batch_shape(small_sim):
+    scenes = [Scene(ship="cargo_i", ship_speed=5.0, seed=s) for s in range(3)]
+    out = SarSimulator(small_sim).simulate(scenes)
+    assert out["wake_elevation"].shape == (3, 96, 96) and out["image"].shape == (3, 57, 57)
+    _assert_batch_equals_singles(SarSimulator(small_sim), scenes)

@@ -212,6 +212,7 @@ def render_markdown(
     wake_rows: list[dict[str, Any]],
     machine: str,
     denoiser_rows: list[dict[str, Any]] | None = None,
+    data_rows: list[dict[str, Any]] | None = None,
 ) -> str:
     """The results as markdown tables, with the machine named."""
     lines = [f"Machine: {machine}", "", "Scenes without a ship:", "", *render_table(rows)]
@@ -240,6 +241,18 @@ def render_markdown(
             "",
             "denoise_ms_per_scene: the denoise stage, median over repeats; resolve_and_build_us: looking the "
             "component up by name in the registry and building it, which happens once per simulator.",
+        ]
+    if data_rows:
+        lines += [
+            "",
+            "Data against training (AlexNet, 1 channel, SGD, streamed denoised scenes):",
+            "",
+            *render_table(data_rows),
+        ]
+        lines += [
+            "",
+            "images_per_s over the same number of steps; the main process trains with the threads torch "
+            "chooses, and each DataLoader worker simulates on one thread.",
         ]
     return "\n".join(lines) + "\n"
 
@@ -272,8 +285,24 @@ def run(overrides: list[str]) -> int:
     denoiser_rows = (
         bench_denoisers(cfg["sim"], scene, repeats, list(cfg["denoisers"])) if cfg["denoisers"] else []
     )
+    data_rows = []
+    if cfg["data_bench"]["steps"]:
+        from wakeml.data_bench import bench_data
+
+        torch.set_num_threads(
+            torch.get_num_interop_threads()
+            if cfg["data_bench"]["threads"] is None
+            else cfg["data_bench"]["threads"]
+        )
+        data_rows = bench_data(
+            {**cfg["sim"], "fidelity": cfg["data_bench"]["fidelity"]},
+            int(cfg["data_bench"]["batch_size"]),
+            int(cfg["data_bench"]["steps"]),
+            list(cfg["data_bench"]["workers"]),
+        )
+        torch.set_num_threads(int(cfg["threads"]))
     machine = machine_description()
-    table = render_markdown(rows, wake_rows, machine, denoiser_rows)
+    table = render_markdown(rows, wake_rows, machine, denoiser_rows, data_rows)
     print(table)
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -281,5 +310,7 @@ def run(overrides: list[str]) -> int:
     write_csv(rows, out_dir / "simulator.csv", machine)
     if wake_rows:
         write_csv(wake_rows, out_dir / "wake.csv", machine)
+    if data_rows:
+        write_csv(data_rows, out_dir / "data.csv", machine)
     print(f"wrote {out_dir / 'simulator.md'} and {out_dir / 'simulator.csv'}")
     return 0

@@ -12,6 +12,7 @@ verbs:
   simulate   simulate one scene; writes out=scene.npz (and png=FILE)
   bench      time the simulator per fidelity preset against its FFT floor
   plugins    list the registered components: group, name, package, version
+  export     store the grid as images per scene and variant, with manifest.csv
 
 Overrides are Hydra's, e.g. scene.wind_speed=6 sim.fidelity=reference png=scene.png.
 """
@@ -35,7 +36,18 @@ def _plugins(overrides: list[str]) -> int:
     return run(overrides)
 
 
-VERBS: dict[str, Callable[[list[str]], int]] = {"simulate": _simulate, "bench": _bench, "plugins": _plugins}
+def _export(overrides: list[str]) -> int:
+    from wakeml.commands.export import run
+
+    return run(overrides)
+
+
+VERBS: dict[str, Callable[[list[str]], int]] = {
+    "simulate": _simulate,
+    "bench": _bench,
+    "plugins": _plugins,
+    "export": _export,
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -104,7 +104,7 @@ class _SceneBatch:
 def _stack(items: list[Tensor]) -> Tensor:
     """Stack per-scene tensors; one shared (cached) tensor is broadcast instead of copied."""
     if all(item is items[0] for item in items):
-        return items[0].unsqueeze(0)
+        return items[0].unsqueeze(0).expand(len(items), *items[0].shape)
     return torch.stack(items)
 
 

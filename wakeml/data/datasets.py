@@ -1,0 +1,201 @@
+"""Datasets over simulated scenes: an indexed one over the grid and an infinite stream.
+
+Both yield whole batches (a (B, 1, H, W) image tensor and (B,) labels), simulated
+together in one call, so that a DataLoader runs them with ``batch_size=None``.
+"""
+
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset, IterableDataset, get_worker_info
+
+from wakeml.data.grid import HEADINGS, INCIDENCES, WIND_DIRECTIONS, WIND_SPEEDS, SynthWakeGrid, scene_seed
+from wakeml.errors import ParameterError, check_choice
+from wakeml.scene import Scene
+from wakeml.ships import SHIPS
+from wakeml.simulator import get_simulator
+
+Variant = Literal["noise_free", "noisy", "denoised"]
+VARIANT_LAYERS: dict[str, str] = {"noise_free": "image", "noisy": "noisy", "denoised": "denoised"}
+"""Dataset variant -> simulator layer (the seed's I, I_n, I_d)."""
+
+
+def variant_layer(variant: str, key: str = "data.variant") -> str:
+    """The layer a variant reads, or a ParameterError naming ``key`` and the variants."""
+    check_choice(key, variant, list(VARIANT_LAYERS))
+    return VARIANT_LAYERS[variant]
+
+
+def simulate_batch(scenes: Sequence[Scene], variant: str, sim: dict[str, Any], device: str) -> torch.Tensor:
+    """The (B, 1, H, W) network input of ``variant`` for ``scenes``, as float32 on the CPU."""
+    layer = variant_layer(variant)
+    images = get_simulator(sim, device).simulate(list(scenes), outputs=[layer])[layer]
+    return images[:, None].to(torch.float32)
+
+
+class GridBatches(Dataset):
+    """Fixed batches of grid scenes, e.g. one split: item b is the b-th batch of ``indices``.
+
+    Args:
+        grid: the scene grid.
+        indices: positions in ``grid`` (a split).
+        variant: ``noise_free``, ``noisy`` or ``denoised``.
+        batch_size: scenes per item (the last may be shorter).
+        sim: simulator settings.
+        device: where the simulator runs.
+    """
+
+    def __init__(
+        self,
+        grid: SynthWakeGrid,
+        indices: Sequence[int],
+        variant: str,
+        batch_size: int,
+        sim: dict[str, Any],
+        device: str = "cpu",
+    ):
+        variant_layer(variant)
+        self.grid, self.indices, self.variant = grid, list(indices), variant
+        self.batch_size, self.sim, self.device = batch_size, sim, device
+
+    def __len__(self) -> int:
+        return math.ceil(len(self.indices) / self.batch_size)
+
+    def positions(self, item: int) -> list[int]:
+        """Grid positions of batch ``item``."""
+        return self.indices[item * self.batch_size : (item + 1) * self.batch_size]
+
+    def __getitem__(self, item: int) -> tuple[torch.Tensor, torch.Tensor]:
+        if not 0 <= item < len(self):
+            raise IndexError(f"batch {item} of {len(self)}")
+        positions = self.positions(item)
+        scenes = [self.grid[i] for i in positions]
+        labels = torch.tensor([self.grid.label(i) for i in positions], dtype=torch.int64)
+        return simulate_batch(scenes, self.variant, self.sim, self.device), labels
+
+
+@dataclass(frozen=True)
+class StreamSampling:
+    """How the stream draws scenes.
+
+    Attributes:
+        mode: ``grid`` draws each parameter from the grid's values; ``continuous`` draws
+            speeds, headings, winds and incidences uniformly from their ranges.
+        ships: the classes drawn (all ten by default).
+        wind_speed, incidence: (low, high) for ``continuous`` [m/s, deg].
+        scenes_per_wake: consecutive samples that share one ship, speed and heading (each
+            with its own wind, incidence and seed). A wake costs far more than a scene
+            (0.1-0.5 s against 0.03-0.07 s on a CPU core), so sharing it amortises it.
+    """
+
+    mode: Literal["grid", "continuous"] = "grid"
+    ships: tuple[str, ...] = tuple(SHIPS)
+    wind_speed: tuple[float, float] = (3.0, 6.0)
+    incidence: tuple[float, float] = (20.0, 45.0)
+    scenes_per_wake: int = 4
+
+    def __post_init__(self) -> None:
+        check_choice("data.stream.mode", self.mode, ["grid", "continuous"])
+        for ship in self.ships:
+            check_choice("data.stream.ships", ship, list(SHIPS))
+        if self.scenes_per_wake < 1:
+            raise ParameterError(f"data.stream.scenes_per_wake = {self.scenes_per_wake} must be at least 1")
+
+    def scene(self, base_seed: int, index: int) -> tuple[Scene, int]:
+        """Global sample ``index`` of the stream and its label; a function of (base seed, index) alone."""
+        ship_rng = np.random.default_rng([base_seed, 0, index // self.scenes_per_wake])
+        rng = np.random.default_rng([base_seed, 1, index])
+        key = self.ships[int(ship_rng.integers(len(self.ships)))]
+        ship = SHIPS[key]
+        if self.mode == "grid":
+            values = dict(
+                ship_speed=ship.speeds[int(ship_rng.integers(6))],
+                heading=HEADINGS[int(ship_rng.integers(len(HEADINGS)))],
+                wind_speed=WIND_SPEEDS[int(rng.integers(len(WIND_SPEEDS)))],
+                wind_dir=WIND_DIRECTIONS[int(rng.integers(len(WIND_DIRECTIONS)))],
+                incidence=INCIDENCES[int(rng.integers(len(INCIDENCES)))],
+            )
+        else:
+            values = dict(
+                ship_speed=float(ship_rng.uniform(ship.speeds[0], ship.speeds[-1])),
+                heading=float(ship_rng.uniform(0.0, 360.0)),
+                wind_speed=float(rng.uniform(*self.wind_speed)),
+                wind_dir=float(rng.uniform(0.0, 360.0)),
+                incidence=float(rng.uniform(*self.incidence)),
+            )
+        seed = scene_seed(base_seed + 1, index)  # apart from the grid's scene seeds
+        return Scene(ship=key, seed=seed, **values), ship.label
+
+
+class SceneStream(IterableDataset):
+    """An endless, reproducible stream of freshly simulated batches.
+
+    Batch b holds global samples b*B ... b*B + B - 1, and sample g is a function of
+    (seed, g) alone. Rank r of R takes batches r, r + R, ...; worker w of W within a
+    rank takes every W-th of those, which is the order a DataLoader interleaves its
+    workers in. So the same config gives the same batches in the same order whatever
+    the number of workers, no two workers or ranks share a scene, and a stream that
+    starts at ``start_batch`` continues exactly where one stopped.
+
+    Args:
+        sampling: how scenes are drawn.
+        variant: ``noise_free``, ``noisy`` or ``denoised``.
+        batch_size: scenes per batch.
+        sim: simulator settings.
+        seed: base seed of the stream.
+        start_batch: the first rank-local batch to yield (resume).
+        rank, world_size: this process's place among data-parallel ranks.
+        device: where the simulator runs.
+    """
+
+    def __init__(
+        self,
+        sampling: StreamSampling,
+        variant: str,
+        batch_size: int,
+        sim: dict[str, Any],
+        seed: int = 0,
+        start_batch: int = 0,
+        rank: int = 0,
+        world_size: int = 1,
+        device: str = "cpu",
+    ):
+        variant_layer(variant)
+        if not 0 <= rank < world_size:
+            raise ParameterError(f"rank {rank} is outside [0, {world_size})")
+        self.sampling, self.variant, self.batch_size, self.sim = sampling, variant, batch_size, sim
+        self.seed, self.start_batch, self.rank, self.world_size, self.device = (
+            seed,
+            start_batch,
+            rank,
+            world_size,
+            device,
+        )
+
+    def global_batch(self, local: int) -> int:
+        """The global batch index of this rank's ``local``-th batch."""
+        return local * self.world_size + self.rank
+
+    def scenes(self, global_batch: int) -> list[tuple[Scene, int]]:
+        """The (scene, label) pairs of global batch ``global_batch``, without simulating them."""
+        first = global_batch * self.batch_size
+        return [self.sampling.scene(self.seed, first + j) for j in range(self.batch_size)]
+
+    def batch(self, global_batch: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Global batch ``global_batch``: (B, 1, H, W) images and (B,) labels."""
+        drawn = self.scenes(global_batch)
+        labels = torch.tensor([label for _, label in drawn], dtype=torch.int64)
+        return simulate_batch([scene for scene, _ in drawn], self.variant, self.sim, self.device), labels
+
+    def __iter__(self) -> Iterator[tuple[torch.Tensor, torch.Tensor]]:
+        info = get_worker_info()
+        worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
+        # The DataLoader asks its workers in turn, worker 0 first: worker w owns start + w, + W, ...
+        local = self.start_batch + worker
+        while True:
+            yield self.batch(self.global_batch(local))
+            local += workers

@@ -1,0 +1,84 @@
+"""Data throughput against training speed, side by side (part of ``python -m wakeml bench``).
+
+It measures, on one machine and in one run: images per second of a training step of the
+seed's AlexNet from batches held in memory; the same with the batches streamed from the
+simulator by a DataLoader with 0, 1 and 2 workers; and the DataLoader alone.
+"""
+
+import itertools
+import time
+from typing import Any
+
+import torch
+from torch.utils.data import DataLoader
+
+from wakeml.data.datasets import SceneStream, StreamSampling
+
+
+def alexnet_one_channel(classes: int = 10) -> torch.nn.Module:
+    """torchvision's AlexNet with a one-channel input and ``classes`` outputs (seed §2.3)."""
+    import torchvision
+
+    model = torchvision.models.alexnet(num_classes=classes)
+    first = model.features[0]
+    model.features[0] = torch.nn.Conv2d(1, first.out_channels, first.kernel_size, first.stride, first.padding)
+    return model
+
+
+def _train_rate(batches: Any, count: int, model: torch.nn.Module, optimiser: torch.optim.Optimizer) -> float:
+    """Images per second of ``count`` SGD steps over ``batches`` (after one warm-up step)."""
+    iterator = iter(batches)
+    images, labels = next(iterator)
+    _step(model, optimiser, images, labels)
+    start, seen = time.perf_counter(), 0
+    for images, labels in itertools.islice(iterator, count):
+        _step(model, optimiser, images, labels)
+        seen += len(labels)
+    return seen / (time.perf_counter() - start)
+
+
+def _step(
+    model: torch.nn.Module, optimiser: torch.optim.Optimizer, images: torch.Tensor, labels: torch.Tensor
+) -> None:
+    optimiser.zero_grad()
+    loss = torch.nn.functional.cross_entropy(model(images), labels)
+    loss.backward()
+    optimiser.step()
+
+
+def bench_data(sim: dict[str, Any], batch_size: int, steps: int, workers: list[int]) -> list[dict[str, Any]]:
+    """Rows of (pipeline, images/s, ratio to in-memory training)."""
+    stream = SceneStream(StreamSampling(), "denoised", batch_size, sim, seed=0)
+    torch.manual_seed(0)
+    model = alexnet_one_channel()
+    optimiser = torch.optim.SGD(model.parameters(), lr=1e-3, momentum=0.9)
+    held = [stream.batch(b) for b in range(steps + 1)]
+    in_memory = _train_rate(held, steps, model, optimiser)
+    rows = [
+        {"pipeline": "train from tensors in memory", "images_per_s": in_memory, "ratio_to_in_memory": 1.0}
+    ]
+    for count in workers:
+        loader = DataLoader(stream, batch_size=None, num_workers=count)
+        rate = _train_rate(loader, steps, model, optimiser)
+        rows.append(
+            {
+                "pipeline": f"train streaming, {count} workers",
+                "images_per_s": rate,
+                "ratio_to_in_memory": rate / in_memory,
+            }
+        )
+    for count in workers:
+        loader = DataLoader(stream, batch_size=None, num_workers=count)
+        iterator = iter(loader)
+        next(iterator)
+        start = time.perf_counter()
+        seen = sum(len(labels) for _, labels in itertools.islice(iterator, steps))
+        rate = seen / (time.perf_counter() - start)
+        rows.append(
+            {
+                "pipeline": f"DataLoader alone, {count} workers",
+                "images_per_s": rate,
+                "ratio_to_in_memory": rate / in_memory,
+            }
+        )
+    return rows
