@@ -95,9 +95,21 @@ def test_simulate_a_ship_writes_its_wake(tmp_path):
 
 
 def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
-    assert main(["bench", "presets=[fast]", "repeats=1", f"out_dir={tmp_path}"]) == 0
+    # Every section, on the smallest settings: the fast preset, one repeat, one data step.
+    overrides = [
+        "presets=[fast]",
+        "repeats=1",
+        "denoisers=[median]",
+        "data_bench.fidelity=fast",
+        "data_bench.batch_size=2",
+        "data_bench.steps=1",
+        "data_bench.workers=[0]",
+    ]
+    assert main(["bench", *overrides, f"out_dir={tmp_path}"]) == 0
     text = (tmp_path / "simulator.md").read_text()
     assert "| fast |" in text and "ratio_to_fft" in text and "far_field_error" in text
+    assert "| median | wakeml |" in text and "train streaming, 0 workers" in text
     assert (tmp_path / "simulator.csv").read_text().startswith("preset,")
     assert (tmp_path / "wake.csv").read_text().startswith("preset,solver,")
+    assert (tmp_path / "data.csv").read_text().startswith("pipeline,")
     assert "Machine:" in capsys.readouterr().out
