@@ -1,6 +1,7 @@
 """The entry-point registry, with real (small) packages installed on a temporary path."""
 
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -231,6 +232,8 @@ def test_the_plugins_command_lists_groups_names_packages_and_versions(capsys):
 @pytest.mark.slow
 def test_the_documented_example_plugin_works_from_the_cli(tmp_path):
     target = tmp_path / "site"
+    source = tmp_path / "wakeml-boxcar"  # a copy, so that building leaves the checkout clean
+    shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info"))
     install = subprocess.run(
         [
             sys.executable,
@@ -242,7 +245,7 @@ def test_the_documented_example_plugin_works_from_the_cli(tmp_path):
             "--no-build-isolation",
             "--target",
             str(target),
-            str(EXAMPLE),
+            str(source),
         ],
         capture_output=True,
         text=True,
