@@ -9,6 +9,8 @@ from wakeml.plugins import PluginError
 USAGE = """usage: python -m wakeml VERB [key=value ...]
 
 verbs:
+  fit        train a classifier (experiment=smoke|noise_free|noisy|denoised|paper_cpu), tracked in MLflow
+  evaluate   Table 3, confusion matrices and a labelled sample grid for trained networks
   simulate   simulate one scene; writes out=scene.npz (and png=FILE)
   bench      time the simulator per fidelity preset against its FFT floor
   plugins    list the registered components: group, name, package, version
@@ -36,6 +38,18 @@ def _plugins(overrides: list[str]) -> int:
     return run(overrides)
 
 
+def _fit(overrides: list[str]) -> int:
+    from wakeml.commands.fit import run
+
+    return run(overrides)
+
+
+def _evaluate(overrides: list[str]) -> int:
+    from wakeml.commands.evaluate import run
+
+    return run(overrides)
+
+
 def _export(overrides: list[str]) -> int:
     from wakeml.commands.export import run
 
@@ -43,6 +57,8 @@ def _export(overrides: list[str]) -> int:
 
 
 VERBS: dict[str, Callable[[list[str]], int]] = {
+    "fit": _fit,
+    "evaluate": _evaluate,
     "simulate": _simulate,
     "bench": _bench,
     "plugins": _plugins,

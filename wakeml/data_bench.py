@@ -13,16 +13,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from wakeml.data.datasets import SceneStream, StreamSampling
-
-
-def alexnet_one_channel(classes: int = 10) -> torch.nn.Module:
-    """torchvision's AlexNet with a one-channel input and ``classes`` outputs (seed §2.3)."""
-    import torchvision
-
-    model = torchvision.models.alexnet(num_classes=classes)
-    first = model.features[0]
-    model.features[0] = torch.nn.Conv2d(1, first.out_channels, first.kernel_size, first.stride, first.padding)
-    return model
+from wakeml.models.alexnet import alexnet_one_channel
 
 
 def _train_rate(batches: Any, count: int, model: torch.nn.Module, optimiser: torch.optim.Optimizer) -> float:

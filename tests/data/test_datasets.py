@@ -146,7 +146,7 @@ def test_resuming_from_a_checkpoint_continues_the_stream(tmp_path):
 
 def test_grid_training_order_covers_the_train_split_in_wake_sharing_runs():
     module = _module(stream={"scenes_per_wake": 4})
-    order = module.train_order()
+    order = module.split_order("train", 0)
     assert sorted(order) == module.grid.indices("train")
     wakes = [module.grid.full_index(i) // 48 for i in order]
     runs = sum(1 for a, b in itertools.pairwise(wakes) if a != b) + 1

@@ -126,13 +126,13 @@ class WakeDataModule(L.LightningDataModule):
             device=c.sim_device,
         )
 
-    def train_order(self) -> list[int]:
-        """A fixed, seeded mix of the train split: runs of ``scenes_per_wake`` scenes that
-        share a ship, speed and heading (so share one wake), in shuffled order, so that every
-        batch holds many classes; the loader also shuffles the batches each epoch."""
+    def split_order(self, split: str, seed: int) -> list[int]:
+        """A fixed, seeded mix of a split: runs of ``scenes_per_wake`` scenes that share a
+        ship, speed and heading (so share one wake), in shuffled order, so that every batch
+        holds many classes. For training the loader also shuffles the batches each epoch."""
         per_wake = self.sampling.scenes_per_wake
         runs: dict[int, list[int]] = {}
-        for i in self.grid.indices("train"):
+        for i in self.grid.indices(split):
             runs.setdefault(self.grid.full_index(i) // SCENES_PER_WAKE_ON_GRID, []).append(i)
         chunks = [run[k : k + per_wake] for run in runs.values() for k in range(0, len(run), per_wake)]
         order = torch.randperm(

@@ -1,0 +1,16 @@
+# python -m wakeml evaluate evaluate.networks.noise_free=RUN_ID_OR_CKPT ... (Table 3, Figures 4 and 5)
+defaults:
+  - data: synthwake
+  - sim: sar
+  - logger: mlflow
+  - _self_
+
+evaluate:
+  networks:              # network name -> MLflow run id or checkpoint path; null entries are skipped
+    noise_free: null
+    noisy: null
+    denoised: null
+  variants: [noise_free, noisy, denoised]
+  splits: [train, test]
+  limit_batches: null    # evaluate only the first N batches of each split (seeded, class-mixed order)
+  out: evaluation        # the tables and pictures

@@ -1,0 +1,15 @@
+# python -m wakeml fit [experiment=NAME] [overrides]
+defaults:
+  - data: synthwake
+  - sim: sar
+  - model: alexnet
+  - trainer: default
+  - logger: mlflow
+  - _self_
+  - experiment: null    # last, so that an experiment overrides everything above
+
+name: wakeml          # the run's name in MLflow and its folder under out_dir
+out_dir: outputs      # checkpoints go to out_dir/name/checkpoints
+ckpt_path: null       # "last" resumes out_dir/name/checkpoints/last.ckpt into the same MLflow run
+seed: 0
+test: true            # after fitting, test the best checkpoint on every data.test_variants

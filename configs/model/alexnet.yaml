@@ -1,0 +1,7 @@
+# AlexNet from scratch, SGD with momentum (seed §2.3); defaults: Table 2's optimum for I_d.
+learning_rate: 2.5684e-3
+momentum: 0.93352
+weight_decay: 7.8834e-5    # L2 regularisation
+classes: 10
+translate_px: 4.0          # training augmentation: +-4 px translation
+rotate_deg: 5.0            # and +-5 deg rotation

@@ -1,0 +1,159 @@
+"""``python -m wakeml fit``: train a classifier, tracked in MLflow, resumable.
+
+Every setting is composed and checked before anything is simulated. The whole
+resolved config is logged as the run's parameters; metrics are DESIGN.md §3.8's;
+the config, the best checkpoint, the confusion matrices and a grid of labelled
+test images are the run's artifacts. ``ckpt_path=last`` resumes the last
+checkpoint into the same MLflow run, its step count continuing.
+"""
+
+import json
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import numpy as np
+import torch
+from lightning.pytorch.callbacks import ModelCheckpoint
+from lightning.pytorch.loggers import MLFlowLogger
+from omegaconf import OmegaConf
+
+from wakeml.config import compose_config, to_container
+from wakeml.data.datamodule import WakeDataModule
+from wakeml.errors import ParameterError
+from wakeml.io import atomic_write
+from wakeml.models.module import WakeClassifier
+from wakeml.ships import SHIPS
+from wakeml.sim_config import SimConfig
+
+RUN_ID_FILE = "mlflow_run_id"
+
+
+def default_tracking_uri() -> str:
+    """``sqlite:///<absolute working directory>/mlflow.db`` (DESIGN.md §3.6)."""
+    return f"sqlite:///{Path.cwd().resolve() / 'mlflow.db'}"
+
+
+def flatten(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested config -> {"a.b.c": value}, lists as JSON."""
+    flat: dict[str, Any] = {}
+    for key, value in values.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(flatten(value, f"{name}."))
+        else:
+            flat[name] = json.dumps(value) if isinstance(value, list | tuple) else value
+    return flat
+
+
+def prepare(overrides: list[str]) -> tuple[dict[str, Any], WakeDataModule, WakeClassifier]:
+    """Compose and check everything a fit needs; nothing is simulated here."""
+    cfg = compose_config("fit", overrides)
+    container = to_container(cfg)
+    SimConfig.from_mapping(container["sim"])
+    data = WakeDataModule(container["data"], container["sim"])
+    try:
+        model = WakeClassifier(**container["model"], test_variants=tuple(data.config.test_variants))
+    except TypeError as error:
+        raise ParameterError(f"model: {error}") from None
+    container["_yaml"] = OmegaConf.to_yaml(cfg)
+    return container, data, model
+
+
+def run(overrides: list[str]) -> int:
+    """Fit (and test) as the composed ``fit.yaml`` says; returns the exit status."""
+    cfg, data, model = prepare(overrides)
+    L.seed_everything(int(cfg["seed"]), workers=True)
+    out = Path(cfg["out_dir"]) / cfg["name"]
+    checkpoints = out / "checkpoints"
+    ckpt_path = cfg["ckpt_path"]
+    run_id = None
+    if ckpt_path == "last":
+        ckpt_path = checkpoints / "last.ckpt"
+        if not ckpt_path.exists() or not (out / RUN_ID_FILE).exists():
+            raise ParameterError(f"ckpt_path=last: no checkpoint to resume at {ckpt_path}")
+        run_id = (out / RUN_ID_FILE).read_text().strip()
+    logger_cfg = cfg["logger"]
+    logger = MLFlowLogger(
+        experiment_name=logger_cfg["experiment_name"],
+        tracking_uri=logger_cfg["tracking_uri"] or default_tracking_uri(),
+        run_name=cfg["name"],
+        run_id=run_id,
+    )
+    if run_id is None:
+        out.mkdir(parents=True, exist_ok=True)
+        yaml = cfg.pop("_yaml")
+        logger.log_hyperparams(flatten(cfg))
+        atomic_write(out / RUN_ID_FILE, lambda f: f.write(logger.run_id.encode()))
+        atomic_write(out / "config.yaml", lambda f: f.write(yaml.encode()))
+        logger.experiment.log_artifact(logger.run_id, str(out / "config.yaml"))
+    best = ModelCheckpoint(
+        dirpath=checkpoints,
+        filename="best",
+        monitor="val/acc",
+        mode="max",
+        save_last=True,
+        auto_insert_metric_name=False,
+    )
+    trainer_cfg = {k: v for k, v in cfg["trainer"].items() if v is not None}
+    trainer = L.Trainer(**trainer_cfg, logger=logger, callbacks=[best], default_root_dir=out)
+    trainer.fit(model, datamodule=data, ckpt_path=ckpt_path)
+    if best.best_model_path:
+        logger.experiment.log_artifact(logger.run_id, best.best_model_path)
+    if cfg["test"]:
+        weights = best.best_model_path or None
+        trainer.test(
+            model, datamodule=data, ckpt_path=weights, weights_only=True
+        ) if weights else trainer.test(model, datamodule=data)
+        log_test_pictures(model, data, logger, out)
+    print(
+        f"run {logger.run_id} in {logger_cfg['tracking_uri'] or default_tracking_uri()}; checkpoints in {checkpoints}"
+    )
+    return 0
+
+
+def log_test_pictures(model: WakeClassifier, data: WakeDataModule, logger: MLFlowLogger, out: Path) -> None:
+    """Confusion matrix per test variant (as Figure 4) and 25 labelled test images (as Figure 5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [s.name for s in SHIPS.values()]
+    for variant, confusion in zip(model.hparams.test_variants, model.confusion, strict=True):
+        matrix = confusion.compute().cpu().numpy()
+        fig, ax = plt.subplots(figsize=(7, 6))
+        ax.imshow(matrix, cmap="Blues")
+        for (i, j), count in np.ndenumerate(matrix):
+            if count:
+                ax.text(j, i, int(count), ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
+        ax.set_yticks(range(len(names)), names, fontsize=7)
+        ax.set_xlabel("predicted")
+        ax.set_ylabel("true")
+        ax.set_title(f"{variant} test set")
+        fig.tight_layout()
+        path = out / f"confusion_{variant}.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        logger.experiment.log_artifact(logger.run_id, str(path))
+    images, labels = next(iter(data.test_dataloader()[0]))
+    model.eval()
+    with torch.no_grad():
+        probabilities = model(images.to(model.device)).softmax(-1).cpu()
+    count = min(25, len(labels))
+    chosen = np.random.default_rng(0).choice(len(labels), size=count, replace=False)
+    fig, axes = plt.subplots(5, 5, figsize=(10, 10.5), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, k in zip(axes.flat, chosen, strict=False):
+        p, predicted = probabilities[k].max(0)
+        ax.imshow(images[k, 0].numpy(), cmap="gray", origin="lower")
+        colour = "green" if int(predicted) == int(labels[k]) else "red"
+        ax.set_title(f"{names[int(predicted)]}\n{float(p):.2f}", fontsize=7, color=colour)
+    fig.suptitle(f"{model.hparams.test_variants[0]} test images: predicted class and probability")
+    fig.tight_layout()
+    path = out / "sample_grid.png"
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    logger.experiment.log_artifact(logger.run_id, str(path))

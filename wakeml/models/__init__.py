@@ -1,0 +1,6 @@
+"""Networks and the LightningModule that trains them."""
+
+from wakeml.models.alexnet import alexnet_one_channel
+from wakeml.models.module import WakeClassifier
+
+__all__ = ["WakeClassifier", "alexnet_one_channel"]

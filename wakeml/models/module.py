@@ -1,0 +1,93 @@
+"""``WakeClassifier``: AlexNet trained from scratch with SGD with momentum (seed §2.3)."""
+
+from typing import Any
+
+import kornia.augmentation as K
+import lightning as L
+import torch
+import torchmetrics
+from torch import Tensor
+
+from wakeml.models.alexnet import alexnet_one_channel
+
+
+class WakeClassifier(L.LightningModule):
+    """Vessel classifier over SAR wake images.
+
+    Args:
+        learning_rate: initial learning rate of SGD.
+        momentum: SGD momentum.
+        weight_decay: L2 regularisation.
+        classes: number of vessel classes.
+        translate_px: random translation of training images, +- pixels (seed: 4).
+        rotate_deg: random rotation of training images, +- degrees (seed: 5).
+        test_variants: names of the test loaders, in order, for ``test/acc/<variant>``.
+    """
+
+    def __init__(
+        self,
+        learning_rate: float = 2.5684e-3,
+        momentum: float = 0.93352,
+        weight_decay: float = 7.8834e-5,
+        classes: int = 10,
+        translate_px: float = 4.0,
+        rotate_deg: float = 5.0,
+        test_variants: tuple[str, ...] = ("denoised",),
+    ):
+        super().__init__()
+        self.save_hyperparameters()
+        self.net = alexnet_one_channel(classes)
+        size = 227.0
+        # The seed's augmentation, on the device after transfer, training batches only.
+        self.augment = K.RandomAffine(
+            degrees=rotate_deg, translate=(translate_px / size, translate_px / size), p=1.0
+        )
+        self.train_acc = torchmetrics.classification.MulticlassAccuracy(classes, average="micro")
+        self.val_acc = torchmetrics.classification.MulticlassAccuracy(classes, average="micro")
+        self.test_acc = torch.nn.ModuleList(
+            torchmetrics.classification.MulticlassAccuracy(classes, average="micro") for _ in test_variants
+        )
+        self.confusion = torch.nn.ModuleList(
+            torchmetrics.classification.MulticlassConfusionMatrix(classes) for _ in test_variants
+        )
+
+    def forward(self, images: Tensor) -> Tensor:
+        return self.net(images)
+
+    def on_after_batch_transfer(self, batch: Any, dataloader_idx: int) -> Any:
+        if self.trainer is not None and self.trainer.training:
+            images, labels = batch
+            return self.augment(images), labels
+        return batch
+
+    def training_step(self, batch: tuple[Tensor, Tensor], batch_idx: int) -> Tensor:
+        images, labels = batch
+        logits = self(images)
+        loss = torch.nn.functional.cross_entropy(logits, labels)
+        self.train_acc(logits, labels)
+        self.log("train/loss", loss, prog_bar=True)
+        self.log("train/acc", self.train_acc, prog_bar=True)
+        return loss
+
+    def validation_step(self, batch: tuple[Tensor, Tensor], batch_idx: int) -> None:
+        images, labels = batch
+        logits = self(images)
+        self.val_acc(logits, labels)
+        self.log("val/loss", torch.nn.functional.cross_entropy(logits, labels), prog_bar=True)
+        self.log("val/acc", self.val_acc, prog_bar=True)
+
+    def test_step(self, batch: tuple[Tensor, Tensor], batch_idx: int, dataloader_idx: int = 0) -> None:
+        images, labels = batch
+        logits = self(images)
+        variant = self.hparams.test_variants[dataloader_idx]
+        self.test_acc[dataloader_idx](logits, labels)
+        self.confusion[dataloader_idx].update(logits, labels)
+        self.log(f"test/acc/{variant}", self.test_acc[dataloader_idx], add_dataloader_idx=False)
+
+    def configure_optimizers(self) -> torch.optim.Optimizer:
+        return torch.optim.SGD(
+            self.parameters(),
+            lr=self.hparams.learning_rate,
+            momentum=self.hparams.momentum,
+            weight_decay=self.hparams.weight_decay,
+        )
