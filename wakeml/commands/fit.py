@@ -101,10 +101,10 @@ def run(overrides: list[str]) -> int:
     if best.best_model_path:
         logger.experiment.log_artifact(logger.run_id, best.best_model_path)
     if cfg["test"]:
-        weights = best.best_model_path or None
-        trainer.test(
-            model, datamodule=data, ckpt_path=weights, weights_only=True
-        ) if weights else trainer.test(model, datamodule=data)
+        if best.best_model_path:  # the best weights, read back safely
+            trainer.test(model, datamodule=data, ckpt_path=best.best_model_path, weights_only=True)
+        else:
+            trainer.test(model, datamodule=data)
         log_test_pictures(model, data, logger, out)
     print(
         f"run {logger.run_id} in {logger_cfg['tracking_uri'] or default_tracking_uri()}; checkpoints in {checkpoints}"
