@@ -19,7 +19,7 @@ import math
 import time
 from collections import OrderedDict
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -98,7 +98,6 @@ class _SceneBatch:
     wind_speed: Tensor
     wind_dir: Tensor
     incidence: Tensor
-    extras: dict[str, Any] = field(default_factory=dict)
 
 
 def _stack(items: list[Tensor]) -> Tensor:
@@ -163,7 +162,7 @@ class SarSimulator:
         low = math.log(2.0 * self.k_e * math.sin(self._min_local_incidence))
         high = math.log(2.0 * self.k_e)
         self._bragg_log_k = (low, (high - low) / (_TABLE_POINTS - 1))
-        self._cache: OrderedDict[tuple[str, float, ...], Tensor] = OrderedDict()
+        self._cache: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
         self._fetch = torch.tensor(config.fetch_m, dtype=self.dtype, device=self.device)
         wake_cfg = config.wake
         self.wake_solver: WakeSolver = (
