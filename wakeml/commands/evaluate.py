@@ -5,7 +5,6 @@ written out and logged to MLflow."""
 import csv
 import io
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
@@ -19,7 +18,7 @@ from wakeml.data.datasets import GridBatches, variant_layer
 from wakeml.errors import ParameterError
 from wakeml.io import atomic_write
 from wakeml.models.module import WakeClassifier
-from wakeml.ships import SHIPS
+from wakeml.plots import plot_confusion, plot_sample_grid
 from wakeml.sim_config import SimConfig
 
 SYMBOLS = {"noise_free": "I", "noisy": "I_n", "denoised": "I_d"}
@@ -142,41 +141,10 @@ def render_csv(results: dict[tuple[str, str, str], float]) -> str:
     return buffer.getvalue()
 
 
-def _pyplot() -> Any:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def plot_confusion(matrix: np.ndarray, title: str, path: Path) -> Path:
-    """A confusion matrix picture (as the seed's Figure 4)."""
-    plt = _pyplot()
-    names = [s.name for s in SHIPS.values()]
-    fig, ax = plt.subplots(figsize=(7, 6))
-    ax.imshow(matrix, cmap="Blues")
-    for (i, j), count in np.ndenumerate(matrix):
-        if count:
-            ax.text(j, i, int(count), ha="center", va="center", fontsize=7)
-    ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
-    ax.set_yticks(range(len(names)), names, fontsize=7)
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("true")
-    ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
-
-
 def plot_samples(
     model: WakeClassifier, data: WakeDataModule, variant: str, path: Path, count: int = 25
 ) -> Path:
     """25 random test images with the predicted class and its probability (as the seed's Figure 5)."""
-    plt = _pyplot()
-    names = [s.name for s in SHIPS.values()]
     test = data.grid.indices("test")
     chosen = [
         test[i] for i in np.random.default_rng(0).choice(len(test), size=min(count, len(test)), replace=False)
@@ -184,16 +152,5 @@ def plot_samples(
     images, labels = GridBatches(data.grid, chosen, variant, len(chosen), data.sim, data.config.sim_device)[0]
     with torch.no_grad():
         probabilities = model(images).softmax(-1)
-    fig, axes = plt.subplots(5, 5, figsize=(10, 10.5), squeeze=False)
-    for ax in axes.flat:
-        ax.axis("off")
-    for k, ax in enumerate(axes.flat[: len(chosen)]):
-        p, predicted = probabilities[k].max(0)
-        ax.imshow(images[k, 0].numpy(), cmap="gray", origin="lower")
-        colour = "green" if int(predicted) == int(labels[k]) else "red"
-        ax.set_title(f"{names[int(predicted)]}\n{float(p):.2f}", fontsize=7, color=colour)
-    fig.suptitle(f"{variant} test images: predicted class and probability (green: right)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path
+    title = f"{variant} test images: predicted class and probability (green: right)"
+    return plot_sample_grid(images, labels, probabilities, title, path)

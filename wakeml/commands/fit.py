@@ -23,7 +23,7 @@ from wakeml.data.datamodule import WakeDataModule
 from wakeml.errors import ParameterError
 from wakeml.io import atomic_write
 from wakeml.models.module import WakeClassifier
-from wakeml.ships import SHIPS
+from wakeml.plots import plot_confusion, plot_sample_grid
 from wakeml.sim_config import SimConfig
 
 RUN_ID_FILE = "mlflow_run_id"
@@ -114,46 +114,18 @@ def run(overrides: list[str]) -> int:
 
 def log_test_pictures(model: WakeClassifier, data: WakeDataModule, logger: MLFlowLogger, out: Path) -> None:
     """Confusion matrix per test variant (as Figure 4) and 25 labelled test images (as Figure 5)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = [s.name for s in SHIPS.values()]
     for variant, confusion in zip(model.hparams.test_variants, model.confusion, strict=True):
-        matrix = confusion.compute().cpu().numpy()
-        fig, ax = plt.subplots(figsize=(7, 6))
-        ax.imshow(matrix, cmap="Blues")
-        for (i, j), count in np.ndenumerate(matrix):
-            if count:
-                ax.text(j, i, int(count), ha="center", va="center", fontsize=7)
-        ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
-        ax.set_yticks(range(len(names)), names, fontsize=7)
-        ax.set_xlabel("predicted")
-        ax.set_ylabel("true")
-        ax.set_title(f"{variant} test set")
-        fig.tight_layout()
-        path = out / f"confusion_{variant}.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
+        path = plot_confusion(
+            confusion.compute().cpu().numpy(), f"{variant} test set", out / f"confusion_{variant}.png"
+        )
         logger.experiment.log_artifact(logger.run_id, str(path))
     images, labels = next(iter(data.test_dataloader()[0]))
     model.eval()
     with torch.no_grad():
         probabilities = model(images.to(model.device)).softmax(-1).cpu()
-    count = min(25, len(labels))
-    chosen = np.random.default_rng(0).choice(len(labels), size=count, replace=False)
-    fig, axes = plt.subplots(5, 5, figsize=(10, 10.5), squeeze=False)
-    for ax in axes.flat:
-        ax.axis("off")
-    for ax, k in zip(axes.flat, chosen, strict=False):
-        p, predicted = probabilities[k].max(0)
-        ax.imshow(images[k, 0].numpy(), cmap="gray", origin="lower")
-        colour = "green" if int(predicted) == int(labels[k]) else "red"
-        ax.set_title(f"{names[int(predicted)]}\n{float(p):.2f}", fontsize=7, color=colour)
-    fig.suptitle(f"{model.hparams.test_variants[0]} test images: predicted class and probability")
-    fig.tight_layout()
-    path = out / "sample_grid.png"
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    chosen = np.random.default_rng(0).choice(len(labels), size=min(25, len(labels)), replace=False)
+    title = f"{model.hparams.test_variants[0]} test images: predicted class and probability"
+    path = plot_sample_grid(
+        images[chosen], labels[chosen], probabilities[chosen], title, out / "sample_grid.png"
+    )
     logger.experiment.log_artifact(logger.run_id, str(path))
