@@ -1,7 +1,8 @@
 """``python -m wakeml VERB [overrides]``: one CLI, verbs over Hydra configs."""
 
+import importlib
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 from wakeml.errors import ParameterError
 from wakeml.plugins import PluginError
@@ -20,50 +21,15 @@ Overrides are Hydra's, e.g. scene.wind_speed=6 sim.fidelity=reference png=scene.
 """
 
 
-def _simulate(overrides: list[str]) -> int:
-    from wakeml.commands.simulate import run
-
-    return run(overrides)
-
-
-def _bench(overrides: list[str]) -> int:
-    from wakeml.bench import run
-
-    return run(overrides)
-
-
-def _plugins(overrides: list[str]) -> int:
-    from wakeml.commands.plugins import run
-
-    return run(overrides)
-
-
-def _fit(overrides: list[str]) -> int:
-    from wakeml.commands.fit import run
-
-    return run(overrides)
-
-
-def _evaluate(overrides: list[str]) -> int:
-    from wakeml.commands.evaluate import run
-
-    return run(overrides)
-
-
-def _export(overrides: list[str]) -> int:
-    from wakeml.commands.export import run
-
-    return run(overrides)
-
-
-VERBS: dict[str, Callable[[list[str]], int]] = {
-    "fit": _fit,
-    "evaluate": _evaluate,
-    "simulate": _simulate,
-    "bench": _bench,
-    "plugins": _plugins,
-    "export": _export,
+VERBS: dict[str, str] = {
+    "fit": "wakeml.commands.fit",
+    "evaluate": "wakeml.commands.evaluate",
+    "simulate": "wakeml.commands.simulate",
+    "bench": "wakeml.bench",
+    "plugins": "wakeml.commands.plugins",
+    "export": "wakeml.commands.export",
 }
+"""Verb -> the module whose ``run(overrides) -> exit status`` carries it out, imported only when used."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -77,7 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wakeml: unknown verb {verb!r}; verbs: {', '.join(VERBS)}", file=sys.stderr)
         return 2
     try:
-        return VERBS[verb](overrides)
+        return importlib.import_module(VERBS[verb]).run(overrides)
     except (ParameterError, PluginError) as error:
         print(f"wakeml {verb}: {error}", file=sys.stderr)
         return 2
