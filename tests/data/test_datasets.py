@@ -152,3 +152,14 @@ def test_grid_training_order_covers_the_train_split_in_wake_sharing_runs():
     runs = sum(1 for a, b in itertools.pairwise(wakes) if a != b) + 1
     assert runs <= len(order) / 2  # scenes come in runs that share a wake
     assert len({module.grid.label(i) for i in order[:32]}) == 2  # and the classes are mixed
+
+
+def test_validation_and_test_batches_mix_the_classes():
+    config = dict(batch_size=16, incidences=[20.0], wind_speeds=[3.0])
+    module = WakeDataModule(config, SMALL_SIM)
+    for split in ("val", "test"):
+        dataset = module._grid_batches(split, "noise_free")
+        labels = {module.grid.label(i) for i in dataset.positions(0)}
+        assert len(labels) >= 4, split  # grid order would give one ship only
+    assert module.split_order("val", 0) != module.split_order("val", 1)
+    assert sorted(module.split_order("val", 1)) == module.grid.indices("val")

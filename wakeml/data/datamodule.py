@@ -91,9 +91,11 @@ class WakeDataModule(L.LightningDataModule):
 
     # ------------------------------------------------------------- datasets
     def _grid_batches(self, split: str, variant: str) -> GridBatches:
+        # Mixed order, so that a limited number of validation or test batches still holds
+        # every class (the grid's own order runs one ship after another).
         return GridBatches(
             self.grid,
-            self.grid.indices(split),
+            self.split_order(split, self.config.split_seed),
             variant,
             self.config.batch_size,
             self.sim,
@@ -136,7 +138,7 @@ class WakeDataModule(L.LightningDataModule):
             runs.setdefault(self.grid.full_index(i) // SCENES_PER_WAKE_ON_GRID, []).append(i)
         chunks = [run[k : k + per_wake] for run in runs.values() for k in range(0, len(run), per_wake)]
         order = torch.randperm(
-            len(chunks), generator=torch.Generator().manual_seed(self.config.seed)
+            len(chunks), generator=torch.Generator().manual_seed(seed)
         ).tolist()
         return [i for j in order for i in chunks[j]]
 
