@@ -12,4 +12,6 @@ name: wakeml          # the run's name in MLflow and its folder under out_dir
 out_dir: outputs      # checkpoints go to out_dir/name/checkpoints
 ckpt_path: null       # "last" resumes out_dir/name/checkpoints/last.ckpt into the same MLflow run
 seed: 0
+best_params: null     # a tune study's best_params.yaml: its values override the composed config
+keep_checkpoints: true  # false (as tune's trials): delete them after the fit and log none
 test: true            # after fitting, test the best checkpoint on every data.test_variants

@@ -176,3 +176,29 @@ def test_evaluate_needs_a_network(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["evaluate"]) == 2
     assert "evaluate.networks: give at least one run id or checkpoint" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_ddp_fit_on_two_cpu_processes_makes_one_run(tmp_path):
+    overrides = [
+        "experiment=smoke",
+        *QUICK,
+        "trainer=ddp",
+        "trainer.accelerator=cpu",
+        "data.batch_size=4",
+        "trainer.max_steps=4",
+        "trainer.val_check_interval=2",
+        "trainer.limit_val_batches=2",
+        "trainer.limit_test_batches=2",
+        "trainer.log_every_n_steps=1",
+        "trainer.enable_progress_bar=false",
+    ]
+    result = _fit(tmp_path, *overrides)
+    assert result.returncode == 0, result.stderr[-3000:]
+    client = _client(tmp_path)
+    (run,) = client.search_runs([client.get_experiment_by_name("wakeml").experiment_id])
+    assert run.info.status == "FINISHED" and run.data.params["trainer.strategy"] == "ddp"
+    assert run.data.params["trainer.devices"] == "2"
+    assert max(m.step for m in client.get_metric_history(run.info.run_id, "train/loss")) == 3
+    assert {"val/acc", "test/acc/denoised", "test/acc/noisy"} <= set(run.data.metrics)
+    assert "confusion_noisy.png" in {a.path for a in client.list_artifacts(run.info.run_id)}

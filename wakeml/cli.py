@@ -11,6 +11,7 @@ USAGE = """usage: python -m wakeml VERB [key=value ...]
 
 verbs:
   fit        train a classifier (experiment=smoke|noise_free|noisy|denoised|paper_cpu), tracked in MLflow
+  tune       Bayesian search (Optuna) for a fit's learning rate, momentum and L2, tracked in MLflow
   evaluate   Table 3, confusion matrices and a labelled sample grid for trained networks
   simulate   simulate one scene; writes out=scene.npz (and png=FILE)
   bench      time the simulator per fidelity preset against its FFT floor
@@ -28,6 +29,7 @@ VERBS: dict[str, str] = {
     "bench": "wakeml.bench",
     "plugins": "wakeml.commands.plugins",
     "export": "wakeml.commands.export",
+    "tune": "wakeml.commands.tune",
 }
 """Verb -> the module whose ``run(overrides) -> exit status`` carries it out, imported only when used."""
 

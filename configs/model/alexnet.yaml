@@ -5,3 +5,4 @@ weight_decay: 7.8834e-5    # L2 regularisation
 classes: 10
 translate_px: 4.0          # training augmentation: +-4 px translation
 rotate_deg: 5.0            # and +-5 deg rotation
+standardize: true          # each image to zero mean, unit variance (as MATLAB's zero-centring input layer)

@@ -1,4 +1,5 @@
 import itertools
+from types import SimpleNamespace
 
 import lightning as L
 import pytest
@@ -163,3 +164,12 @@ def test_validation_and_test_batches_mix_the_classes():
         assert len(labels) >= 4, split  # grid order would give one ship only
     assert module.split_order("val", 0) != module.split_order("val", 1)
     assert sorted(module.split_order("val", 1)) == module.grid.indices("val")
+
+
+def test_the_stream_is_sharded_by_the_trainers_rank():
+    module = _module(source="stream")
+    module.trainer = SimpleNamespace(global_rank=1, world_size=2)
+    stream = module.train_dataset()
+    assert (stream.rank, stream.world_size) == (1, 2)
+    alone = _module(source="stream").train_dataset()
+    assert (alone.rank, alone.world_size) == (0, 1)

@@ -137,9 +137,7 @@ class WakeDataModule(L.LightningDataModule):
         for i in self.grid.indices(split):
             runs.setdefault(self.grid.full_index(i) // SCENES_PER_WAKE_ON_GRID, []).append(i)
         chunks = [run[k : k + per_wake] for run in runs.values() for k in range(0, len(run), per_wake)]
-        order = torch.randperm(
-            len(chunks), generator=torch.Generator().manual_seed(seed)
-        ).tolist()
+        order = torch.randperm(len(chunks), generator=torch.Generator().manual_seed(seed)).tolist()
         return [i for j in order for i in chunks[j]]
 
     def _loader(self, dataset: Any, shuffle: bool = False) -> DataLoader:

@@ -22,6 +22,10 @@ class WakeClassifier(L.LightningModule):
         translate_px: random translation of training images, +- pixels (seed: 4).
         rotate_deg: random rotation of training images, +- degrees (seed: 5).
         test_variants: names of the test loaders, in order, for ``test/acc/<variant>``.
+        standardize: scale each image to zero mean and unit variance before the network.
+            This stands in for the zero-centring input layer of the seed's MATLAB AlexNet;
+            per image, since a stream has no fixed mean image. Without it the low-contrast
+            images (mean ~0.26, std ~0.13) train markedly slower.
     """
 
     def __init__(
@@ -33,6 +37,7 @@ class WakeClassifier(L.LightningModule):
         translate_px: float = 4.0,
         rotate_deg: float = 5.0,
         test_variants: tuple[str, ...] = ("denoised",),
+        standardize: bool = True,
     ):
         super().__init__()
         self.save_hyperparameters()
@@ -52,6 +57,10 @@ class WakeClassifier(L.LightningModule):
         )
 
     def forward(self, images: Tensor) -> Tensor:
+        if self.hparams.standardize:
+            mean = images.mean(dim=(-2, -1), keepdim=True)
+            spread = images.std(dim=(-2, -1), keepdim=True)
+            images = (images - mean) / spread.clamp_min(1e-6)
         return self.net(images)
 
     def on_after_batch_transfer(self, batch: Any, dataloader_idx: int) -> Any:
@@ -73,7 +82,7 @@ class WakeClassifier(L.LightningModule):
         images, labels = batch
         logits = self(images)
         self.val_acc(logits, labels)
-        self.log("val/loss", torch.nn.functional.cross_entropy(logits, labels), prog_bar=True)
+        self.log("val/loss", torch.nn.functional.cross_entropy(logits, labels), prog_bar=True, sync_dist=True)
         self.log("val/acc", self.val_acc, prog_bar=True)
 
     def test_step(self, batch: tuple[Tensor, Tensor], batch_idx: int, dataloader_idx: int = 0) -> None:
