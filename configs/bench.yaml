@@ -16,3 +16,8 @@ data_bench:          # streamed data against AlexNet training speed (steps: 0 sk
   steps: 4
   workers: [0, 1, 2]
   threads: null      # training threads; null: torch's choice
+training_bench:      # training images/s per experiment, streamed and in memory (training.md)
+  experiments: [smoke, paper_cpu]
+  steps: 6
+  workers: [0, 1]
+  threads: null

@@ -302,10 +302,14 @@ def run(overrides: list[str]) -> int:
         )
         torch.set_num_threads(int(cfg["threads"]))
     machine = machine_description()
-    table = render_markdown(rows, wake_rows, machine, denoiser_rows, data_rows)
-    print(table)
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)
+    if cfg["training_bench"]["experiments"] and cfg["training_bench"]["steps"]:
+        bench_training_to(cfg["training_bench"], out_dir, machine)
+    if not rows:
+        return 0
+    table = render_markdown(rows, wake_rows, machine, denoiser_rows, data_rows)
+    print(table)
     (out_dir / "simulator.md").write_text(table)
     write_csv(rows, out_dir / "simulator.csv", machine)
     if wake_rows:
@@ -314,3 +318,30 @@ def run(overrides: list[str]) -> int:
         write_csv(data_rows, out_dir / "data.csv", machine)
     print(f"wrote {out_dir / 'simulator.md'} and {out_dir / 'simulator.csv'}")
     return 0
+
+
+def bench_training_to(settings: dict[str, Any], out_dir: Path, machine: str) -> None:
+    """Training images per second per experiment, streamed and in memory: training.md and .csv."""
+    from wakeml.data_bench import bench_training
+
+    torch.set_num_threads(settings["threads"] or torch.get_num_interop_threads())
+    rows = [
+        row
+        for experiment in settings["experiments"]
+        for row in bench_training(experiment, int(settings["steps"]), list(settings["workers"]))
+    ]
+    lines = [
+        f"Machine: {machine}",
+        "",
+        "Training images per second of each experiment's network, optimiser and stream "
+        f"(the same {settings['steps']} steps each), from batches held in memory and streamed:",
+        "",
+        *render_table(rows),
+        "",
+        "The main process trains with the threads torch chooses; each DataLoader worker simulates on "
+        "one thread. ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment.",
+    ]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    (out_dir / "training.md").write_text(text)
+    write_csv(rows, out_dir / "training.csv", machine)

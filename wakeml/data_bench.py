@@ -43,6 +43,35 @@ def bench_data(sim: dict[str, Any], batch_size: int, steps: int, workers: list[i
     torch.manual_seed(0)
     model = alexnet_one_channel()
     optimiser = torch.optim.SGD(model.parameters(), lr=1e-3, momentum=0.9)
+    return _pipelines(stream, model, optimiser, steps, workers)
+
+
+def bench_training(experiment: str, steps: int, workers: list[int]) -> list[dict[str, Any]]:
+    """Training images per second of ``fit experiment=<experiment>``'s network, optimiser and
+    stream, from batches held in memory and streamed, side by side."""
+    from wakeml.commands.fit import prepare
+
+    cfg, data, model = prepare([f"experiment={experiment}"])
+    torch.manual_seed(0)
+    optimiser = model.configure_optimizers()
+    rows = _pipelines(data.train_dataset(), model, optimiser, steps, workers, loader_alone=False)
+    size = cfg["sim"].get("output_size") or 227
+    for row in rows:
+        row.update(experiment=experiment, batch_size=data.config.batch_size, image_px=size)
+    return [{k: row[k] for k in ("experiment", "batch_size", "image_px", *_PIPELINE_KEYS)} for row in rows]
+
+
+_PIPELINE_KEYS = ("pipeline", "images_per_s", "ratio_to_in_memory")
+
+
+def _pipelines(
+    stream: SceneStream,
+    model: torch.nn.Module,
+    optimiser: torch.optim.Optimizer,
+    steps: int,
+    workers: list[int],
+    loader_alone: bool = True,
+) -> list[dict[str, Any]]:
     held = [stream.batch(b) for b in range(steps + 1)]
     in_memory = _train_rate(held, steps, model, optimiser)
     rows = [
@@ -58,7 +87,7 @@ def bench_data(sim: dict[str, Any], batch_size: int, steps: int, workers: list[i
                 "ratio_to_in_memory": rate / in_memory,
             }
         )
-    for count in workers:
+    for count in workers if loader_alone else []:
         loader = DataLoader(stream, batch_size=None, num_workers=count)
         iterator = iter(loader)
         next(iterator)

@@ -1,22 +1,30 @@
 # @package _global_
-# A reduced protocol that a 2-core CPU finishes in under an hour: the fast preset, one
-# incidence (20 deg) and wind (3 m/s), streamed training, 300 steps of batch 32, validation
-# every 100 steps on 4 batches, test on 8 batches of every variant. Train the three
-# networks with data.variant=noise_free|noisy|denoised (name=paper_cpu_<variant>).
+# A reduced protocol that a 2-core CPU finishes in under an hour for all three networks
+# (scripts/paper_cpu.sh trains them and cross-evaluates): the fast preset on a 480 m
+# scene imaged at 113 px, one incidence (20 deg) and wind (3 m/s), streamed training,
+# 1,200 steps of batch 32 (38,400 fresh scenes), validation every 200 steps on 8 batches,
+# test on 16 batches of every variant. The network is chosen by data.variant.
 defaults:
   - override /data: stream
-name: paper_cpu
+name: paper_cpu_${data.variant}
 sim:
   fidelity: fast
+  scene_size_m: 480.0
+  grid_size: 160
+  output_size: 113
 data:
   variant: denoised
   batch_size: 32
   incidences: [20.0]
   wind_speeds: [3.0]
   test_variants: [noise_free, noisy, denoised]
+model:             # Table 2's rates are for batch 256 over 50 epochs; these suit the short run
+  learning_rate: 3.0e-3
+  momentum: 0.9
+  weight_decay: 1.0e-4
 trainer:
   max_epochs: -1
-  max_steps: 300
-  val_check_interval: 100
-  limit_val_batches: 4
-  limit_test_batches: 8
+  max_steps: 1200
+  val_check_interval: 200
+  limit_val_batches: 8
+  limit_test_batches: 16
