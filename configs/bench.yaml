@@ -21,3 +21,6 @@ training_bench:      # training images/s per experiment, streamed and in memory 
   steps: 6
   workers: [0, 1]
   threads: null
+stability:           # every corner of the ranges in float32 and float64 (stability.md)
+  enabled: true
+  fidelity: fast

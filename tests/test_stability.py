@@ -6,9 +6,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from wakeml import SarSimulator, Scene
+from wakeml.bench import write_stability
 from wakeml.errors import ParameterError
 from wakeml.scene import MIN_SHIP_SPEED, SCENE_RANGES
 from wakeml.ships import SHIPS
+from wakeml.stability import corner_scenes, stability_rows
 
 from .conftest import SMALL_SIM
 
@@ -90,3 +92,18 @@ def test_range_corners_are_finite():
             out = _simulator(precision, fetch).simulate(corners)
             for name in ("nrcs", "image", "noisy", "denoised"):
                 assert torch.isfinite(out[name]).all() and (out[name] >= 0).all()
+
+
+def test_every_corner_is_finite_and_float32_stays_close(tmp_path):
+    rows = stability_rows(SMALL_SIM)
+    assert len(rows) == 2 * len(corner_scenes()) == 64
+    assert {(r["ship"], r["heading"], r["fetch_m"]) for r in rows} >= {
+        ("fishing_ii", 0.0, 1e3),
+        ("cargo_ii", 90.0, 2e5),
+    }
+    for row in rows:
+        assert row["finite_and_non_negative"], row
+        assert row["float32_distance"] < FLOAT32_TOLERANCE, row
+    write_stability(rows, tmp_path, "test machine", "small")
+    assert "64 of 64 finite and non-negative" in (tmp_path / "stability.md").read_text()
+    assert (tmp_path / "stability.csv").read_text().startswith("ship,ship_speed,heading,")

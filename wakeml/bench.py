@@ -304,6 +304,11 @@ def run(overrides: list[str]) -> int:
     machine = machine_description()
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)
+    if cfg["stability"]["enabled"]:
+        from wakeml.stability import stability_rows
+
+        sim = {**cfg["sim"], "fidelity": cfg["stability"]["fidelity"]}
+        write_stability(stability_rows(sim), out_dir, machine, cfg["stability"]["fidelity"])
     if cfg["training_bench"]["experiments"] and cfg["training_bench"]["steps"]:
         bench_training_to(cfg["training_bench"], out_dir, machine)
     if not rows:
@@ -345,3 +350,23 @@ def bench_training_to(settings: dict[str, Any], out_dir: Path, machine: str) -> 
     print(text)
     (out_dir / "training.md").write_text(text)
     write_csv(rows, out_dir / "training.csv", machine)
+
+
+def write_stability(rows: list[dict[str, Any]], out_dir: Path, machine: str, fidelity: str) -> None:
+    """The corner table as stability.md (worst corners first) and stability.csv."""
+    ordered = sorted(rows, key=lambda row: -row["float32_distance"])
+    failed = sum(not row["finite_and_non_negative"] for row in rows)
+    lines = [
+        f"Machine: {machine}",
+        "",
+        f"Every corner of the parameter ranges ({len(rows)} scenes, `{fidelity}` preset), float32 against "
+        f"float64: {len(rows) - failed} of {len(rows)} finite and non-negative in both; worst relative L2 "
+        f"distance of float32 from float64 {ordered[0]['float32_distance']:.2g} "
+        f"({ordered[0]['worst_layer']}). Worst first:",
+        "",
+        *render_table(ordered),
+    ]
+    text = "\n".join(lines) + "\n"
+    print("\n".join(lines[:3]))
+    (out_dir / "stability.md").write_text(text)
+    write_csv(rows, out_dir / "stability.csv", machine)

@@ -1,0 +1,93 @@
+"""Numerical stability at the corners of the parameter ranges, in float32 against float64.
+
+Every combination of the extremes (lowest and highest wind, ship speed, incidence and
+fetch; a ship heading along ground range and along azimuth; the smallest and the largest
+ship) is simulated in both precisions. A row says whether every layer is finite and
+non-negative, and how far float32 is from float64 (relative L2 distance, worst layer).
+"""
+
+import itertools
+from typing import Any
+
+import torch
+
+from wakeml.scene import SCENE_RANGES, Scene
+from wakeml.ships import SHIPS
+from wakeml.simulator import SarSimulator
+
+FETCHES_M: tuple[float, float] = (1e3, 2e5)
+"""The ends of ``sim.fetch_m``'s range [m]."""
+HEADINGS_DEG: tuple[float, float] = (0.0, 90.0)
+"""Grazing headings: along ground range (+x) and along azimuth (+y)."""
+SMALLEST_SHIP = min(SHIPS.values(), key=lambda ship: ship.length).key
+LARGEST_SHIP = max(SHIPS.values(), key=lambda ship: ship.length).key
+COMPARED_LAYERS = (
+    "wake_elevation",
+    "nrcs",
+    "intensity",
+    "noisy_intensity",
+    "denoised_intensity",
+    "image",
+    "noisy",
+    "denoised",
+)
+"""Layers whose float32 distance from float64 is reported."""
+
+
+def corner_scenes() -> list[Scene]:
+    """Every combination of the extremes except fetch (a simulator setting)."""
+    return [
+        Scene(ship=ship, ship_speed=speed, heading=heading, wind_speed=wind, incidence=incidence, seed=7)
+        for ship, speed, heading, wind, incidence in itertools.product(
+            (SMALLEST_SHIP, LARGEST_SHIP),
+            (1.0, SCENE_RANGES["ship_speed"][1]),
+            HEADINGS_DEG,
+            SCENE_RANGES["wind_speed"][:2],
+            SCENE_RANGES["incidence"][:2],
+        )
+    ]
+
+
+def relative_distance(single: torch.Tensor, double: torch.Tensor) -> float:
+    """||single - double|| / ||double|| over one scene's layer (0 where both are 0)."""
+    norm = float(double.norm())
+    gap = float((single.double() - double).norm())
+    return gap / norm if norm > 0 else gap
+
+
+def stability_rows(sim: dict[str, Any]) -> list[dict[str, Any]]:
+    """One row per corner: its values, whether all is finite, the worst float32 distance."""
+    rows = []
+    scenes = corner_scenes()
+    for fetch in FETCHES_M:
+        layers = {
+            precision: SarSimulator({**sim, "precision": precision, "fetch_m": fetch}).simulate(scenes)
+            for precision in ("float32", "float64")
+        }
+        for index, scene in enumerate(scenes):
+            finite = all(
+                bool(torch.isfinite(out[name][index]).all())
+                and (name.endswith("elevation") or bool((out[name][index] >= 0).all()))
+                for out in layers.values()
+                for name in COMPARED_LAYERS
+            )
+            distances = {
+                name: relative_distance(layers["float32"][name][index], layers["float64"][name][index])
+                for name in COMPARED_LAYERS
+            }
+            worst = max(distances, key=distances.__getitem__)
+            rows.append(
+                {
+                    "ship": scene.ship,
+                    "ship_speed": scene.ship_speed,
+                    "heading": scene.heading,
+                    "wind_speed": scene.wind_speed,
+                    "incidence": scene.incidence,
+                    "fetch_m": fetch,
+                    "finite_and_non_negative": finite,
+                    "float32_distance": distances[worst],
+                    "worst_layer": worst,
+                    "image_distance": distances["image"],
+                }
+            )
+    return rows
