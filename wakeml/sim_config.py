@@ -156,6 +156,10 @@ class SimConfig:
         radar: the radar.
         wake: the ship wake.
         cache_size: how many per-wind sea spectra to keep (they do not depend on the seed).
+        sea_draws: how the sea's random amplitudes are drawn: ``grid`` (one generator over
+            the n x n grid, the quickest) or ``wavenumber`` (each Fourier bin keyed by its
+            wavenumber, so every grid size over one scene draws the same sea and presets
+            can be compared pixel by pixel; about 10x the cost of the draw).
     """
 
     name: str = "sar"
@@ -175,9 +179,11 @@ class SimConfig:
     radar: RadarConfig = field(default_factory=RadarConfig)
     wake: WakeConfig = field(default_factory=WakeConfig)
     cache_size: int = 64
+    sea_draws: str = "grid"
 
     def __post_init__(self) -> None:
         check_choice("sim.fidelity", self.fidelity, list(FIDELITY_PRESETS))
+        check_choice("sim.sea_draws", self.sea_draws, ["grid", "wavenumber"])
         if self.grid_size is not None:
             check_range("sim.grid_size", self.grid_size, 64, 4096)
         if self.precision is not None:

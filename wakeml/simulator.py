@@ -29,6 +29,7 @@ from torch import Tensor
 from wakeml import plugins
 from wakeml.errors import ParameterError
 from wakeml.physics import bunching, radar, resolution, surface
+from wakeml.physics.counter_normals import wavenumber_normals
 from wakeml.physics.dispersion import angular_frequency
 from wakeml.physics.interpolate import UniformTable
 from wakeml.physics.kelvin import Hull
@@ -310,8 +311,12 @@ class SarSimulator:
         n = self.config.resolved_grid_size
         scale = _stack([self._amplitude_scale(s) for s in batch.scenes])
         # float32 normals in every precision: the same seed gives the same sea in float32 and float64.
-        normals = torch.stack(
-            [
+        if self.config.sea_draws == "wavenumber":
+            draws = [
+                wavenumber_normals(stream_seed(s.seed, _SEA_STREAM), 2, n, self.device) for s in batch.scenes
+            ]
+        else:
+            draws = [
                 torch.randn(
                     (2, n, n),
                     generator=self._generator(s.seed, _SEA_STREAM),
@@ -320,7 +325,7 @@ class SarSimulator:
                 )
                 for s in batch.scenes
             ]
-        ).to(self.dtype)
+        normals = torch.stack(draws).to(self.dtype)
         amplitudes = surface.complex_gaussian(normals) * scale
         mirrored_conj = (
             surface.mirror(amplitudes).conj() if any(len(p) == 2 for p in self._field_pairs) else None

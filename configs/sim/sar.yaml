@@ -11,6 +11,7 @@ spreading: cos2s          # cos2s | mitsuyasu
 speckle: k                # k | gamma
 denoiser: median          # median | lee | frost
 cache_size: 64
+sea_draws: grid          # grid: quickest; wavenumber: the same sea on every grid size (compare presets)
 components:
   jonswap: {gamma: 3.3, peak_law: textbook, clamp_to_fully_developed: false}
   pierson_moskowitz: {}
