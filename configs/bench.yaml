@@ -24,3 +24,7 @@ training_bench:      # training images/s per experiment, streamed and in memory 
 stability:           # every corner of the ranges in float32 and float64 (stability.md)
   enabled: true
   fidelity: fast
+fidelity:            # cost against error per preset and wake solver, the same seas (fidelity.md, .png)
+  enabled: true
+  repeats: 5
+  threads: [1, null]  # null: all of torch's threads

@@ -304,6 +304,8 @@ def run(overrides: list[str]) -> int:
     machine = machine_description()
     out_dir = Path(cfg["out_dir"])
     out_dir.mkdir(parents=True, exist_ok=True)
+    if cfg["fidelity"]["enabled"]:
+        write_fidelity(cfg["fidelity"], cfg["sim"], out_dir, machine)
     if cfg["stability"]["enabled"]:
         from wakeml.stability import stability_rows
 
@@ -370,3 +372,35 @@ def write_stability(rows: list[dict[str, Any]], out_dir: Path, machine: str, fid
     print("\n".join(lines[:3]))
     (out_dir / "stability.md").write_text(text)
     write_csv(rows, out_dir / "stability.csv", machine)
+
+
+def write_fidelity(
+    settings: dict[str, Any], sim: dict[str, Any], out_dir: Path, machine: str
+) -> list[dict[str, Any]]:
+    """Cost against error per preset and solver: fidelity.md, fidelity.csv and fidelity.png."""
+    from wakeml.fidelity_bench import SCENES, bench_fidelity, plot_cost_error
+
+    rows = bench_fidelity(sim, int(settings["repeats"]), list(settings["threads"]))
+    ships = ", ".join(f"{s.ship} {s.ship_speed:g} m/s heading {s.heading:g} deg" for s in SCENES)
+    lines = [
+        f"Machine: {machine}",
+        "",
+        f"Cost against error, the same {len(SCENES)} scenes and seas in every configuration ({ships}; "
+        "wind 3 m/s, incidence 20 deg):",
+        "",
+        *render_table(rows),
+        "",
+        "scene_ms_*: one scene with every layer, its wake cached (median over repeats); cold_wake_scene_ms_*: "
+        "the first scene, wake computed; 1t: one thread, Nt: all N. intensity_error, image_error: relative L2 "
+        "error against reference/integral of the noise-free intensity (the NRCS after velocity bunching and "
+        "the response, on the output grid) and of the normalised image, mean over scenes. half_angle_deg: the "
+        "cusp half-angle read off the image (Kelvin: 19.47 deg in deep water, far behind the ship); "
+        "half_angle_error_deg and wavelength_error: the readings' distance from the reference's; "
+        "wavelength_vs_kelvin: the transverse wavelength read off the image over 2 pi U^2 / g.",
+    ]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    (out_dir / "fidelity.md").write_text(text)
+    write_csv(rows, out_dir / "fidelity.csv", machine)
+    plot_cost_error(rows, out_dir / "fidelity.png", machine)
+    return rows

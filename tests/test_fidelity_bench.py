@@ -1,0 +1,53 @@
+"""Cost against error per preset and solver, and reading a wake off an image."""
+
+import math
+
+import pytest
+import torch
+
+from wakeml import SarSimulator, Scene
+from wakeml.bench import write_fidelity
+from wakeml.wake_measure import cusp_half_angle_deg, transverse_wavelength_m
+
+from .conftest import SMALL_SIM
+
+
+def test_the_wavelength_read_off_a_wake_is_kelvins():
+    sim = SarSimulator({"fidelity": "fast"})
+    layers = sim.simulate([Scene(ship="passenger_i", ship_speed=8.0, heading=90.0, seed=1)])
+    spacing = float(layers["grid_spacing_m"])
+    wake = layers["wake_elevation"][0].double().numpy()
+    margin = (wake.shape[0] - wake.shape[1]) // 2
+    wake = wake[margin : margin + wake.shape[1]]
+    kelvin = 2 * math.pi * 8.0**2 / 9.80665
+    assert transverse_wavelength_m(wake, 90.0, spacing, (20, 150)) == pytest.approx(kelvin, rel=0.03)
+    image = layers["image"][0].double().numpy()
+    pixel = float(layers["pixel_spacing_m"])
+    assert transverse_wavelength_m(image, 90.0, pixel, (12, 100)) == pytest.approx(kelvin, rel=0.05)
+    assert 10.0 < cusp_half_angle_deg(image, 90.0, (12, 100)) < 25.0
+
+
+def test_a_synthetic_wedge_gives_its_angle_and_wavelength():
+    n, pixel = 201, 2.0
+    x, y = torch.meshgrid(torch.arange(n) - n // 2, torch.arange(n) - n // 2, indexing="ij")
+    x, y = x.double(), y.double()  # heading 0: the ship moves to +x, the wake lies at x < 0
+    behind = (-x).clamp_min(0)
+    arms = torch.exp(-(((y.abs() - behind * math.tan(math.radians(20.0))) / 1.5) ** 2)) * (x < -5)
+    track = torch.cos(2 * math.pi * x * pixel / 30.0) * (y.abs() < 4) * (x < -5)
+    image = (arms + 0.5 * track).numpy()
+    assert cusp_half_angle_deg(image, 0.0, (10, 90)) == pytest.approx(20.0, abs=0.5)
+    assert transverse_wavelength_m(image, 0.0, pixel, (10, 90)) == pytest.approx(30.0, rel=0.02)
+
+
+@pytest.mark.slow
+def test_the_fidelity_table_compares_every_configuration_with_the_reference(tmp_path):
+    settings = {"repeats": 1, "threads": [1]}
+    rows = write_fidelity(settings, dict(SMALL_SIM), tmp_path, "test machine")
+    assert [(r["preset"], r["solver"]) for r in rows][-1] == ("reference", "integral")
+    reference = rows[-1]
+    assert reference["image_error"] == 0.0 and reference["intensity_error"] == 0.0
+    assert all(r["image_error"] > 0 for r in rows[:-1])
+    assert all(r["scene_ms_1t"] > 0 and r["cold_wake_scene_ms_1t"] >= r["scene_ms_1t"] * 0.5 for r in rows)
+    assert "| fast | fft |" in (tmp_path / "fidelity.md").read_text()
+    assert (tmp_path / "fidelity.csv").read_text().startswith("preset,solver,scene_ms_1t,")
+    assert (tmp_path / "fidelity.png").stat().st_size > 10_000

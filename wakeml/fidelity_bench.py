@@ -1,0 +1,141 @@
+"""Cost against error per fidelity preset and wake solver (part of ``python -m wakeml bench``).
+
+Every configuration simulates the same ship scenes, and with ``sim.sea_draws=wavenumber``
+the same sea, so each can be compared with the ``reference`` preset pixel by pixel. A row
+gives the cost of a scene (median of repeats, the wake cached as a stream reuses it, and
+the wake itself cold), on one thread and on all, and the error against the reference:
+relative L2 error of the noise-free intensity (the NRCS after velocity bunching and the
+radar's response, on the common output grid) and of the normalised image, and the wake's
+cusp half-angle and transverse wavelength read off the image.
+"""
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+import torch
+
+from wakeml.bench import median_seconds
+from wakeml.scene import Scene
+from wakeml.simulator import SarSimulator
+from wakeml.wake_measure import cusp_half_angle_deg, transverse_wavelength_m
+
+CONFIGURATIONS: tuple[tuple[str, str], ...] = (
+    ("fast", "fft"),
+    ("standard", "fft"),
+    ("standard", "integral"),
+    ("reference", "integral"),
+)
+"""(preset, wake solver) pairs compared; the last is the yardstick."""
+
+SCENES: tuple[Scene, ...] = (
+    Scene(ship="passenger_i", ship_speed=8.0, heading=45.0, seed=11),
+    Scene(ship="cargo_i", ship_speed=10.0, heading=120.0, seed=12),
+    Scene(ship="tanker_ii", ship_speed=8.0, heading=300.0, seed=13),
+)
+"""Ships at moderate Froude numbers and three headings, wind 3 m/s, incidence 20 deg."""
+
+RAY_PX: tuple[float, float] = (12.0, 100.0)
+"""Stretch of the image, in output pixels from the ship, that the wake is read from."""
+
+
+def _threads(count: int | None) -> int:
+    return count or torch.get_num_interop_threads()
+
+
+def _simulator(preset: str, solver: str, sim: dict[str, Any]) -> SarSimulator:
+    wake = {**sim.get("wake", {}), "solver": solver}
+    return SarSimulator({**sim, "fidelity": preset, "wake": wake, "sea_draws": "wavenumber"})
+
+
+def _cost_ms(preset: str, solver: str, sim: dict[str, Any], repeats: int) -> dict[str, float]:
+    """Scene (wake cached) and cold-wake cost [ms] on the current thread count."""
+    scene = SCENES[0]
+    timed = _simulator(preset, solver, sim)
+    start = time.perf_counter()
+    timed.simulate([scene])  # the wake is computed here, once
+    cold = time.perf_counter() - start
+    warm = median_seconds(lambda: timed.simulate([scene]), repeats)
+    return {"scene_ms": 1e3 * warm, "cold_wake_scene_ms": 1e3 * cold}
+
+
+def relative_error(candidate: torch.Tensor, reference: torch.Tensor) -> float:
+    """||candidate - reference|| / ||reference||, per scene, averaged over scenes."""
+    c, r = candidate.double(), reference.double()
+    return float(((c - r).flatten(1).norm(dim=1) / r.flatten(1).norm(dim=1)).mean())
+
+
+def wake_readings(layers: dict[str, torch.Tensor]) -> tuple[list[float], list[float]]:
+    """Cusp half-angles [deg] and transverse wavelengths [m] read off each scene's image."""
+    pixel = float(layers["pixel_spacing_m"])
+    angles, wavelengths = [], []
+    for index, scene in enumerate(SCENES):
+        image = layers["image"][index].double().cpu().numpy()
+        angles.append(cusp_half_angle_deg(image, scene.heading, RAY_PX))
+        wavelengths.append(transverse_wavelength_m(image, scene.heading, pixel, RAY_PX))
+    return angles, wavelengths
+
+
+def bench_fidelity(sim: dict[str, Any], repeats: int, threads: list[int | None]) -> list[dict[str, Any]]:
+    """One row per (preset, solver): costs on each thread count, errors against the reference."""
+    outputs = {}
+    for preset, solver in CONFIGURATIONS:
+        outputs[(preset, solver)] = _simulator(preset, solver, sim).simulate(list(SCENES))
+    reference = outputs[CONFIGURATIONS[-1]]
+    ref_angles, ref_wavelengths = wake_readings(reference)
+    kelvin = [
+        2.0 * math.pi * s.ship_speed**2 / 9.80665 for s in SCENES
+    ]  # deep-water transverse wavelength 2 pi U^2 / g
+    rows = []
+    before = torch.get_num_threads()
+    for preset, solver in CONFIGURATIONS:
+        row: dict[str, Any] = {"preset": preset, "solver": solver}
+        for count in threads:
+            torch.set_num_threads(_threads(count))
+            label = "1t" if count == 1 else f"{_threads(count)}t"
+            for key, value in _cost_ms(preset, solver, sim, repeats).items():
+                row[f"{key}_{label}"] = value
+        torch.set_num_threads(before)
+        layers = outputs[(preset, solver)]
+        angles, wavelengths = wake_readings(layers)
+        row["intensity_error"] = relative_error(layers["intensity"], reference["intensity"])
+        row["image_error"] = relative_error(layers["image"], reference["image"])
+        row["half_angle_deg"] = float(np.mean(angles))
+        row["half_angle_error_deg"] = float(np.mean(np.abs(np.subtract(angles, ref_angles))))
+        row["wavelength_error"] = float(
+            np.mean(np.abs(np.subtract(wavelengths, ref_wavelengths)) / np.asarray(ref_wavelengths))
+        )
+        row["wavelength_vs_kelvin"] = float(np.mean(np.asarray(wavelengths) / np.asarray(kelvin)))
+        rows.append(row)
+    return rows
+
+
+def plot_cost_error(rows: list[dict[str, Any]], path: Any, machine: str) -> Any:
+    """Scene cost (one thread) against image error, one point per preset and solver."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cost_key = next(k for k in rows[0] if k.startswith("scene_ms_"))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), layout="constrained")
+    for row in rows:
+        ax.scatter(row[cost_key], max(row["image_error"], 1e-4), s=40)
+        ax.annotate(
+            f"{row['preset']} / {row['solver']}",
+            (row[cost_key], max(row["image_error"], 1e-4)),
+            textcoords="offset points",
+            xytext=(6, 4),
+            fontsize=8,
+        )
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"cost of a scene, wake cached [ms] ({cost_key.rsplit('_', 1)[-1]})")
+    ax.set_ylabel("relative error of the image against reference")
+    ax.set_title("Cost against error per preset and wake solver", fontsize=10)
+    ax.text(0.01, 0.01, machine, transform=ax.transAxes, fontsize=6, color="0.4")
+    ax.grid(True, which="both", alpha=0.3)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
