@@ -4,7 +4,9 @@ import pytest
 import torch
 from scipy.integrate import quad
 
+from wakeml import SarSimulator, Scene
 from wakeml.physics import surface
+from wakeml.physics.counter_normals import wavenumber_normals
 from wakeml.physics.spectra import Jonswap
 from wakeml.physics.spreading import Cos2s
 
@@ -116,3 +118,34 @@ def test_carried_band():
     low, high = surface.carried_band(512, 1.875)
     assert low == pytest.approx(math.pi / 960.0)
     assert high == pytest.approx(math.pi / 1.875)
+
+
+def test_wavenumber_normals_are_shared_by_every_grid_and_standard_normal():
+    coarse, fine = wavenumber_normals(5, 2, 96), wavenumber_normals(5, 2, 160)
+    index = {int(k): i for i, k in enumerate(torch.fft.fftfreq(160, 1 / 160).round().long())}
+    pick = torch.tensor([index[int(k)] for k in torch.fft.fftfreq(96, 1 / 96).round().long()])
+    assert torch.equal(coarse, fine[:, pick][:, :, pick])  # the same draw for the same wavenumber
+    draws = wavenumber_normals(9, 2, 512).double()
+    assert abs(float(draws.mean())) < 0.01 and abs(float(draws.std()) - 1) < 0.01
+    assert abs(float((draws**4).mean()) - 3) < 0.05  # Gaussian kurtosis
+    other = wavenumber_normals(10, 2, 512).double()
+    assert abs(float((draws * other).mean())) < 0.01  # seeds independent
+    assert not torch.equal(draws[0], draws[1])  # and channels
+
+
+def test_a_coarse_preset_draws_the_reference_sea_in_the_band_they_share():
+    scene = [Scene(seed=3)]
+    spectra = {}
+    for n in (96, 192):
+        sim = SarSimulator(
+            {"scene_size_m": 240.0, "grid_size": n, "output_size": 57, "sea_draws": "wavenumber"}
+        )
+        elevation = sim.simulate(scene, outputs=["sea_elevation"])["sea_elevation"][0].double()
+        spectra[n] = torch.fft.fft2(elevation) / elevation.numel()
+    index = {int(k): i for i, k in enumerate(torch.fft.fftfreq(192, 1 / 192).round().long())}
+    signed = torch.fft.fftfreq(96, 1 / 96).round().long()
+    pick = torch.tensor([index[int(k)] for k in signed])
+    fine = spectra[192][pick][:, pick]
+    inside = (signed[:, None] ** 2 + signed[None, :] ** 2).double().sqrt() < 0.9 * 48
+    gap = (spectra[96] - fine)[inside].abs().norm() / fine[inside].abs().norm()
+    assert float(gap) < 1e-5
