@@ -348,10 +348,7 @@ def bench_training_to(settings: dict[str, Any], out_dir: Path, machine: str) -> 
         "The main process trains with the threads torch chooses; each DataLoader worker simulates on "
         "one thread. ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment.",
     ]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    (out_dir / "training.md").write_text(text)
-    write_csv(rows, out_dir / "training.csv", machine)
+    write_report(lines, rows, out_dir / "training", machine)
 
 
 def write_stability(rows: list[dict[str, Any]], out_dir: Path, machine: str, fidelity: str) -> None:
@@ -368,10 +365,7 @@ def write_stability(rows: list[dict[str, Any]], out_dir: Path, machine: str, fid
         "",
         *render_table(ordered),
     ]
-    text = "\n".join(lines) + "\n"
-    print("\n".join(lines[:3]))
-    (out_dir / "stability.md").write_text(text)
-    write_csv(rows, out_dir / "stability.csv", machine)
+    write_report(lines, rows, out_dir / "stability", machine, echo=3)
 
 
 def write_fidelity(
@@ -398,9 +392,15 @@ def write_fidelity(
         "half_angle_error_deg and wavelength_error: the readings' distance from the reference's; "
         "wavelength_vs_kelvin: the transverse wavelength read off the image over 2 pi U^2 / g.",
     ]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    (out_dir / "fidelity.md").write_text(text)
-    write_csv(rows, out_dir / "fidelity.csv", machine)
+    write_report(lines, rows, out_dir / "fidelity", machine)
     plot_cost_error(rows, out_dir / "fidelity.png", machine)
     return rows
+
+
+def write_report(
+    lines: list[str], rows: list[dict[str, Any]], stem: Path, machine: str, echo: int | None = None
+) -> None:
+    """``<stem>.md`` from ``lines`` and ``<stem>.csv`` from ``rows``; prints the first ``echo`` lines (all if None)."""
+    print("\n".join(lines[:echo]))
+    stem.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    write_csv(rows, stem.with_suffix(".csv"), machine)

@@ -13,7 +13,7 @@ import torch
 
 from wakeml.scene import SCENE_RANGES, Scene
 from wakeml.ships import SHIPS
-from wakeml.simulator import SarSimulator
+from wakeml.simulator import LAYERS, SarSimulator
 
 FETCHES_M: tuple[float, float] = (1e3, 2e5)
 """The ends of ``sim.fetch_m``'s range [m]."""
@@ -21,17 +21,8 @@ HEADINGS_DEG: tuple[float, float] = (0.0, 90.0)
 """Grazing headings: along ground range (+x) and along azimuth (+y)."""
 SMALLEST_SHIP = min(SHIPS.values(), key=lambda ship: ship.length).key
 LARGEST_SHIP = max(SHIPS.values(), key=lambda ship: ship.length).key
-COMPARED_LAYERS = (
-    "wake_elevation",
-    "nrcs",
-    "intensity",
-    "noisy_intensity",
-    "denoised_intensity",
-    "image",
-    "noisy",
-    "denoised",
-)
-"""Layers whose float32 distance from float64 is reported."""
+COMPARED_LAYERS = tuple(name for name in LAYERS if name != "sea_elevation")
+"""Layers whose float32 distance from float64 is reported (a flat sea's elevation can flush to 0 in float32)."""
 
 
 def corner_scenes() -> list[Scene]:
