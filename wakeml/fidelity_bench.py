@@ -117,24 +117,38 @@ def plot_cost_error(rows: list[dict[str, Any]], path: Any, machine: str) -> Any:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     cost_key = next(k for k in rows[0] if k.startswith("scene_ms_"))
+    reference = rows[-1]
     fig, ax = plt.subplots(figsize=(6.4, 4.4), layout="constrained")
-    for row in rows:
-        ax.scatter(row[cost_key], max(row["image_error"], 1e-4), s=40)
+    for number, row in enumerate(rows[:-1]):  # the reference is the yardstick: its error is 0
+        cost, error = float(row[cost_key]), float(row["image_error"])
+        ax.scatter(cost, error, s=40)
         ax.annotate(
             f"{row['preset']} / {row['solver']}",
-            (row[cost_key], max(row["image_error"], 1e-4)),
+            (cost, error),
             textcoords="offset points",
-            xytext=(6, 4),
+            xytext=(6, 6 if number % 2 == 0 else -12),
             fontsize=8,
         )
+    ax.axvline(float(reference[cost_key]), color="0.5", linestyle="--", linewidth=1)
+    ax.annotate(
+        f"{reference['preset']} / {reference['solver']}: the yardstick",
+        (float(reference[cost_key]), ax.get_ylim()[0]),
+        textcoords="offset points",
+        xytext=(-4, 8),
+        rotation=90,
+        fontsize=8,
+        ha="right",
+        va="bottom",
+    )
     ax.set_xscale("log")
-    ax.set_yscale("log")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel(f"cost of a scene, wake cached [ms] ({cost_key.rsplit('_', 1)[-1]})")
     ax.set_ylabel("relative error of the image against reference")
     ax.set_title("Cost against error per preset and wake solver", fontsize=10)
-    ax.text(0.01, 0.01, machine, transform=ax.transAxes, fontsize=6, color="0.4")
+    ax.text(0.99, 0.99, machine, transform=ax.transAxes, fontsize=6, color="0.4", ha="right", va="top")
     ax.grid(True, which="both", alpha=0.3)
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -27,7 +27,7 @@ def cusp_half_angle_deg(
     angles_deg: np.ndarray | None = None,
 ) -> float:
     """Half-angle [deg] of the wake's cusp lines: the direction, either side of the track behind
-    the ship, along which the image departs most from its median (mean of both arms).
+    the ship, along which the image's mean departure from its median is largest (mean of both arms).
 
     Args:
         image: (x, y) noise-free image, the ship at the centre.
@@ -36,12 +36,14 @@ def cusp_half_angle_deg(
         angles_deg: candidate half-angles (default 5-40 deg in 0.25 deg steps).
     """
     angles = np.arange(5.0, 40.0, 0.25) if angles_deg is None else angles_deg
-    contrast = np.abs(image - np.median(image))
+    # The signed departure averaged along a ray: sea clutter of either sign cancels, a
+    # line of one sign (bright or dark) adds up.
+    contrast = image - np.median(image)
     astern = math.radians(heading_deg) + math.pi
     found = []
     for side in (-1.0, 1.0):
         strength = [
-            _ray_profile(contrast, astern + side * math.radians(a), *radius_px).mean() for a in angles
+            abs(_ray_profile(contrast, astern + side * math.radians(a), *radius_px).mean()) for a in angles
         ]
         found.append(float(angles[int(np.argmax(strength))]))
     return float(np.mean(found))
