@@ -64,7 +64,7 @@ def transverse_wavelength_m(
         heading_deg: ship heading, from +x towards +y [deg].
         pixel_m: pixel spacing [m].
         radius_px: the stretch of the track used, in pixels from the ship.
-        band_m: wavelengths searched [m].
+        band_m: wavelengths searched [m], at most half the stretch read.
     """
     astern = math.radians(heading_deg) + math.pi
     n_x, n_y = image.shape
@@ -82,7 +82,9 @@ def transverse_wavelength_m(
     frequencies = np.fft.rfftfreq(8 * len(distances), d=0.5 * pixel_m)  # cycles per metre
     with np.errstate(divide="ignore"):
         wavelengths = np.where(frequencies > 0, 1.0 / frequencies, np.inf)
-    inside = (wavelengths >= band_m[0]) & (wavelengths <= band_m[1])
+    # A spectral peak needs at least two periods inside the stretch read.
+    longest = min(band_m[1], 0.5 * (radius_px[1] - radius_px[0]) * pixel_m)
+    inside = (wavelengths >= band_m[0]) & (wavelengths <= longest)
     candidates = np.flatnonzero(inside)
     peak = int(candidates[np.argmax(spectrum[candidates])])
     if 0 < peak < len(spectrum) - 1:  # parabolic refinement of the peak frequency
