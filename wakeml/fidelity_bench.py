@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from wakeml.bench import median_seconds
+from wakeml.physics.constants import GRAVITY
 from wakeml.scene import Scene
 from wakeml.simulator import SarSimulator
 from wakeml.wake_measure import cusp_half_angle_deg, transverse_wavelength_m
@@ -84,9 +85,8 @@ def bench_fidelity(sim: dict[str, Any], repeats: int, threads: list[int | None])
         outputs[(preset, solver)] = _simulator(preset, solver, sim).simulate(list(SCENES))
     reference = outputs[CONFIGURATIONS[-1]]
     ref_angles, ref_wavelengths = wake_readings(reference)
-    kelvin = [
-        2.0 * math.pi * s.ship_speed**2 / 9.80665 for s in SCENES
-    ]  # deep-water transverse wavelength 2 pi U^2 / g
+    # Deep-water transverse wavelength 2 pi U^2 / g [m]: the wave whose phase speed is U (S1, k << k_m).
+    kelvin = [2.0 * math.pi * s.ship_speed**2 / GRAVITY for s in SCENES]
     rows = []
     before = torch.get_num_threads()
     for preset, solver in CONFIGURATIONS:

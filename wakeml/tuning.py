@@ -120,6 +120,11 @@ def counted_trials(study: optuna.Study) -> int:
     return len(study.get_trials(deepcopy=False, states=COUNTED))
 
 
+def has_complete_trial(study: optuna.Study) -> bool:
+    """Whether any trial has finished without being pruned (so ``best_trial`` exists)."""
+    return any(t.state == TrialState.COMPLETE for t in study.get_trials(deepcopy=False))
+
+
 def is_surplus(study: optuna.Study, trial: optuna.Trial, n_trials: int) -> bool:
     """Whether ``trial`` goes past the total because another process asked at the same moment."""
     earlier = [t for t in study.get_trials(deepcopy=False, states=COUNTED) if t.number < trial.number]

@@ -28,6 +28,7 @@ from wakeml.tuning import (
     Dimension,
     StepPruning,
     counted_trials,
+    has_complete_trial,
     is_surplus,
     make_pruner,
     make_sampler,
@@ -91,7 +92,7 @@ def parent_run(study: optuna.Study, client: MlflowClient, experiment: str, tune:
 
 def best_params(study: optuna.Study, dimensions: list[Dimension]) -> dict[str, float] | None:
     """The best complete trial's values as ``{fit config key: value}``, or None before any."""
-    if not any(t.state == optuna.trial.TrialState.COMPLETE for t in study.get_trials(deepcopy=False)):
+    if not has_complete_trial(study):
         return None
     return {d.key: float(study.best_trial.params[d.name]) for d in dimensions}
 
@@ -166,8 +167,10 @@ def run(overrides: list[str]) -> int:
             break  # a surplus trial: the study is full
         report(study, last, client, parent, n_trials)
         write_best(study, dimensions, out, client, parent)
-    finished = [t for t in study.get_trials(deepcopy=False) if t.state.is_finished()]
-    if all(t.state != optuna.trial.TrialState.RUNNING for t in study.get_trials(deepcopy=False)):
+    trials = study.get_trials(deepcopy=False)
+    done = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
+    finished = [t for t in trials if t.state in done]
+    if all(t.state != optuna.trial.TrialState.RUNNING for t in trials):
         client.set_terminated(parent, "FINISHED")
     print(
         f"study {study_name}: {len(finished)} of {n_trials} trials finished; "
@@ -183,7 +186,7 @@ def report(
     value = trial.value if trial.value is not None else float("nan")
     client.log_metric(parent, "trial/val_acc", value, step=trial.number)
     best = None
-    if any(t.state == optuna.trial.TrialState.COMPLETE for t in study.get_trials(deepcopy=False)):
+    if has_complete_trial(study):
         best = study.best_trial
         client.log_metric(parent, "best/val_acc", float(best.value), step=trial.number)
     best_text = f"best {best.value:.4f} (trial {best.number})" if best else "no complete trial yet"
