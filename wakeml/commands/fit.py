@@ -157,7 +157,8 @@ def fit(
         filename="best",
         monitor="val/acc",
         mode="max",
-        save_last=True,
+        # A link when last and best are the same step: a checkpoint is ~0.5 GB.
+        save_last="link",
         auto_insert_metric_name=False,
     )
     trainer_cfg = {k: v for k, v in cfg["trainer"].items() if v is not None}
