@@ -28,3 +28,21 @@ fidelity:            # cost against error per preset and wake solver, the same s
   enabled: true
   repeats: 5
   threads: [1, null]  # null: all of torch's threads
+preset_accuracy:     # the accuracy each preset's data gives a small network (preset_accuracy.md, .png)
+  enabled: true
+  sim: {scene_size_m: 480.0, output_size: 64}   # over sim: a 480 m scene imaged at 64 px
+  ships: [cargo_i, cargo_ii, tanker_i, tanker_ii, passenger_i, passenger_ii, hsc_i, hsc_ii, fishing_i, fishing_ii]
+  speed_indices: [1, 4]          # into each ship's six Table 1 speeds
+  headings: [60.0, 240.0]        # [deg]; 10 ships x 2 speeds x 2 headings = a bank of 40 wakes
+  train_per_wake: 20             # 800 training scenes
+  test_per_wake: 5               # 200 test scenes, on seas no training scene has
+  wind_speeds: [3.0, 6.0]
+  incidences: [20.0, 32.5, 45.0]
+  layers: [image, denoised]      # one network per layer: image (noise-free) | noisy | denoised
+  epochs: 12
+  batch_size: 32
+  learning_rate: 2.0e-3
+  width: 16
+  batch: 16
+  seed: 0
+  configurations: [[fast, fft], [standard, fft], [standard, integral], [reference, integral]]

@@ -7,7 +7,7 @@ import torch
 
 from wakeml import SarSimulator, Scene
 from wakeml.bench import write_fidelity
-from wakeml.wake_measure import cusp_half_angle_deg, transverse_wavelength_m
+from wakeml.wake_measure import transverse_wavelength_m, wake_half_angle_deg
 
 from .conftest import SMALL_SIM
 
@@ -24,19 +24,39 @@ def test_the_wavelength_read_off_a_wake_is_kelvins():
     image = layers["image"][0].double().numpy()
     pixel = float(layers["pixel_spacing_m"])
     assert transverse_wavelength_m(image, 90.0, pixel, (12, 100)) == pytest.approx(kelvin, rel=0.05)
-    assert 10.0 < cusp_half_angle_deg(image, 90.0, (12, 100)) < 25.0
+    assert 14.0 < wake_half_angle_deg(image, 90.0, (12, 100)) < 24.0
+
+
+def _wedge(half_angle_deg: float, n: int = 201, pixel: float = 2.0, track: float = 0.0) -> torch.Tensor:
+    """Wavy cusp arms at +-half_angle behind a ship heading 0 (towards +x), and optional transverse waves."""
+    x, y = torch.meshgrid(torch.arange(n) - n // 2, torch.arange(n) - n // 2, indexing="ij")
+    x, y = x.double(), y.double()
+    behind = (-x).clamp_min(0)
+    offset = y.abs() - behind * math.tan(math.radians(half_angle_deg))
+    arms = torch.exp(-((offset / 1.5) ** 2)) * torch.cos(2 * math.pi * x * pixel / 12.0) * (x < -5)
+    waves = torch.cos(2 * math.pi * x * pixel / 30.0) * (y.abs() < 4) * (x < -5)
+    return arms + track * waves
 
 
 def test_a_synthetic_wedge_gives_its_angle_and_wavelength():
-    n, pixel = 201, 2.0
-    x, y = torch.meshgrid(torch.arange(n) - n // 2, torch.arange(n) - n // 2, indexing="ij")
-    x, y = x.double(), y.double()  # heading 0: the ship moves to +x, the wake lies at x < 0
-    behind = (-x).clamp_min(0)
-    arms = torch.exp(-(((y.abs() - behind * math.tan(math.radians(20.0))) / 1.5) ** 2)) * (x < -5)
-    track = torch.cos(2 * math.pi * x * pixel / 30.0) * (y.abs() < 4) * (x < -5)
-    image = (arms + 0.5 * track).numpy()
-    assert cusp_half_angle_deg(image, 0.0, (10, 90)) == pytest.approx(20.0, abs=0.5)
-    assert transverse_wavelength_m(image, 0.0, pixel, (10, 90)) == pytest.approx(30.0, rel=0.02)
+    assert wake_half_angle_deg(_wedge(20.0).numpy(), 0.0, (10, 90)) == pytest.approx(20.0, abs=0.5)
+    assert wake_half_angle_deg(_wedge(12.0).numpy(), 0.0, (10, 90)) == pytest.approx(12.0, abs=0.5)
+    waves = _wedge(20.0, track=0.5).numpy()
+    assert transverse_wavelength_m(waves, 0.0, 2.0, (10, 90)) == pytest.approx(30.0, rel=0.02)
+
+
+def test_the_half_angle_shrugs_off_clutter_and_a_speck():
+    clean = _wedge(20.0)
+    cluttered = clean + 0.3 * torch.randn(
+        clean.shape, generator=torch.Generator().manual_seed(0), dtype=clean.dtype
+    )
+    assert wake_half_angle_deg(cluttered.numpy(), 0.0, (10, 90)) == pytest.approx(20.0, abs=1.0)
+    # A bright speck at 56 deg, three times an arm's amplitude: a single-peak reader jumps to it.
+    specked = clean.clone()
+    specked[60:64, 40:44] += 3.0
+    assert wake_half_angle_deg(specked.numpy(), 0.0, (10, 90)) == pytest.approx(20.0, abs=3.0)
+    with pytest.raises(ValueError, match="window_deg"):
+        wake_half_angle_deg(clean.numpy(), 0.0, (10, 90), window_deg=85.0, background_deg=80.0)
 
 
 @pytest.mark.slow

@@ -313,6 +313,8 @@ def run(overrides: list[str]) -> int:
         write_stability(stability_rows(sim), out_dir, machine, cfg["stability"]["fidelity"])
     if cfg["training_bench"]["experiments"] and cfg["training_bench"]["steps"]:
         bench_training_to(cfg["training_bench"], out_dir, machine)
+    if cfg["preset_accuracy"]["enabled"]:
+        write_preset_accuracy(cfg["preset_accuracy"], cfg["sim"], out_dir, machine)
     if not rows:
         return 0
     table = render_markdown(rows, wake_rows, machine, denoiser_rows, data_rows)
@@ -388,12 +390,47 @@ def write_fidelity(
         "the first scene, wake computed; 1t: one thread, Nt: all N. intensity_error, image_error: relative L2 "
         "error against reference/integral of the noise-free intensity (the NRCS after velocity bunching and "
         "the response, on the output grid) and of the normalised image, mean over scenes. half_angle_deg: the "
-        "cusp half-angle read off the image (Kelvin: 19.47 deg in deep water, far behind the ship); "
+        "wake's half-angle read off the image, the median angle of its wave energy from the track (Kelvin's "
+        "cusps: 19.47 deg in deep water; velocity bunching shears the imaged wedge); "
         "half_angle_error_deg and wavelength_error: the readings' distance from the reference's; "
         "wavelength_vs_kelvin: the transverse wavelength read off the image over 2 pi U^2 / g.",
     ]
     write_report(lines, rows, out_dir / "fidelity", machine)
     plot_cost_error(rows, out_dir / "fidelity.png", machine)
+    return rows
+
+
+def write_preset_accuracy(
+    settings: dict[str, Any], sim: dict[str, Any], out_dir: Path, machine: str
+) -> list[dict[str, Any]]:
+    """The accuracy each preset's data gives: preset_accuracy.md, .csv and .png."""
+    from wakeml.preset_accuracy import Protocol, bench_preset_accuracy, plot_cost_accuracy
+
+    protocol = Protocol.from_mapping(settings)
+    torch.set_num_threads(torch.get_num_interop_threads())
+    machine = machine_description()  # this section runs on all threads
+    rows = bench_preset_accuracy(protocol, {**sim, **settings.get("sim", {})})
+    classes = len(protocol.ships)
+    lines = [
+        f"Machine: {machine}",
+        "",
+        f"The accuracy each configuration's data gives one small network: {len(protocol.wakes)} wakes "
+        f"({classes} ships x speeds {list(protocol.speed_indices)} of Table 1 x headings "
+        f"{list(protocol.headings)} deg), {protocol.train_per_wake} training and {protocol.test_per_wake} "
+        f"test scenes per wake on separate seas (winds {list(protocol.wind_speeds)} m/s, incidences "
+        f"{list(protocol.incidences)} deg), one network per layer ({', '.join(protocol.layers)}); the compact network "
+        f"(width {protocol.width}) trained {protocol.epochs} epochs with AdamW and a one-cycle rate "
+        f"(peak {protocol.learning_rate:g}), batch {protocol.batch_size}. Chance is {100 / classes:.0f} %.",
+        "",
+        *render_table(rows),
+        "",
+        "data_s_per_scene: simulating the training and test sets, wakes included, over their scenes, on "
+        f"all {torch.get_num_threads()} threads; train_s: training the network; acc_own: accuracy on the "
+        "test images of the same configuration; acc_on_<preset>/<solver>: on those of another (the same "
+        "scenes and seas).",
+    ]
+    write_report(lines, rows, out_dir / "preset_accuracy", machine)
+    plot_cost_accuracy(rows, out_dir / "preset_accuracy.png", machine, 100.0 / classes)
     return rows
 
 

@@ -6,7 +6,8 @@ gives the cost of a scene (median of repeats, the wake cached as a stream reuses
 the wake itself cold), on one thread and on all, and the error against the reference:
 relative L2 error of the noise-free intensity (the NRCS after velocity bunching and the
 radar's response, on the common output grid) and of the normalised image, and the wake's
-cusp half-angle and transverse wavelength read off the image.
+half-angle (the median angle of its wave energy from the track) and transverse wavelength
+read off the image.
 """
 
 import math
@@ -20,7 +21,7 @@ from wakeml.bench import median_seconds
 from wakeml.physics.constants import GRAVITY
 from wakeml.scene import Scene
 from wakeml.simulator import SarSimulator
-from wakeml.wake_measure import cusp_half_angle_deg, transverse_wavelength_m
+from wakeml.wake_measure import transverse_wavelength_m, wake_half_angle_deg
 
 CONFIGURATIONS: tuple[tuple[str, str], ...] = (
     ("fast", "fft"),
@@ -73,7 +74,7 @@ def wake_readings(layers: dict[str, torch.Tensor]) -> tuple[list[float], list[fl
     angles, wavelengths = [], []
     for index, scene in enumerate(SCENES):
         image = layers["image"][index].double().cpu().numpy()
-        angles.append(cusp_half_angle_deg(image, scene.heading, RAY_PX))
+        angles.append(wake_half_angle_deg(image, scene.heading, RAY_PX))
         wavelengths.append(transverse_wavelength_m(image, scene.heading, pixel, RAY_PX))
     return angles, wavelengths
 

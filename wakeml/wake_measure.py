@@ -1,4 +1,4 @@
-"""Reading a Kelvin wake off an image: the half-angle of its cusp lines and its wavelength.
+"""Reading a Kelvin wake off an image: its half-angle and its transverse wavelength.
 
 Both work in the image's own pixels, the ship at the centre, with the simulator's axes
 (dim 0 is x, azimuth; dim 1 is y, ground range; headings from +x towards +y), and use
@@ -20,33 +20,63 @@ def _ray_profile(image: np.ndarray, angle_rad: float, start_px: float, stop_px: 
     return ndimage.map_coordinates(image, [x, y], order=1, mode="nearest")
 
 
-def cusp_half_angle_deg(
+def wake_energy_profile(
     image: np.ndarray,
     heading_deg: float,
     radius_px: tuple[float, float],
-    angles_deg: np.ndarray | None = None,
+    angles_deg: np.ndarray,
+    highpass_px: float = 6.0,
+    smooth_px: float = 3.0,
+) -> np.ndarray:
+    """Mean local wave energy along rays from the ship at ``angles_deg`` off the track astern.
+
+    The energy is the square of the image less its Gaussian low-pass (``highpass_px``), smoothed
+    by a Gaussian of ``smooth_px``: waves of either sign count, slow brightness trends do not.
+    """
+    detail = image - ndimage.gaussian_filter(image, highpass_px)
+    energy = ndimage.gaussian_filter(detail**2, smooth_px)
+    astern = math.radians(heading_deg) + math.pi
+    return np.array([_ray_profile(energy, astern + math.radians(a), *radius_px).mean() for a in angles_deg])
+
+
+def wake_half_angle_deg(
+    image: np.ndarray,
+    heading_deg: float,
+    radius_px: tuple[float, float],
+    window_deg: float = 60.0,
+    background_deg: float = 80.0,
 ) -> float:
-    """Half-angle [deg] of the wake's cusp lines: the direction, either side of the track behind
-    the ship, along which the image's mean departure from its median is largest (mean of both arms).
+    """Half-angle [deg] of the wake read off an image: the median angle from the track of its wave energy.
+
+    The wave energy along each ray astern (``wake_energy_profile``), less the sea's (the median
+    over rays between ``window_deg`` and ``background_deg`` off the track), is folded about the
+    track; the reading is the half-angle of the track-centred wedge that holds half of that
+    excess energy. Far behind a ship, the Kelvin wake's energy gathers on its cusp lines
+    (amplitude falling as r^-1/3 there, r^-1/2 elsewhere), and the reading is their half-angle;
+    energy spread evenly over a wedge reads half its half-angle. As a median of the whole
+    profile, rather than the angle of one peak, it moves little when speckle or a bright speck
+    change part of the profile. Velocity bunching shears the arms in azimuth, so an image's
+    wedge is not the sea's: the reading is the image's, to compare images of one scene.
 
     Args:
-        image: (x, y) noise-free image, the ship at the centre.
+        image: (x, y) image, the ship at the centre.
         heading_deg: ship heading, from +x towards +y [deg].
         radius_px: the stretch of each ray used, in pixels from the ship.
-        angles_deg: candidate half-angles (default 5-40 deg in 0.25 deg steps).
+        window_deg: the largest angle off the track counted as wake.
+        background_deg: the sea's energy is read between ``window_deg`` and this.
     """
-    angles = np.arange(5.0, 40.0, 0.25) if angles_deg is None else angles_deg
-    # The signed departure averaged along a ray: sea clutter of either sign cancels, a
-    # line of one sign (bright or dark) adds up.
-    contrast = image - np.median(image)
-    astern = math.radians(heading_deg) + math.pi
-    found = []
-    for side in (-1.0, 1.0):
-        strength = [
-            abs(_ray_profile(contrast, astern + side * math.radians(a), *radius_px).mean()) for a in angles
-        ]
-        found.append(float(angles[int(np.argmax(strength))]))
-    return float(np.mean(found))
+    if not 0.0 < window_deg < background_deg <= 90.0:
+        raise ValueError(f"need 0 < window_deg < background_deg <= 90, got {window_deg} and {background_deg}")
+    angles = np.arange(-background_deg, background_deg + 0.25, 0.5)
+    energy = wake_energy_profile(image, heading_deg, radius_px, angles)
+    inside = np.abs(angles) <= window_deg
+    excess = np.clip(energy[inside] - np.median(energy[~inside]), 0.0, None)
+    if not excess.any():
+        return float("nan")
+    folded = np.abs(angles[inside])
+    order = np.argsort(folded, kind="stable")
+    cumulative = np.cumsum(excess[order])
+    return float(np.interp(0.5, cumulative / cumulative[-1], folded[order]))
 
 
 def transverse_wavelength_m(

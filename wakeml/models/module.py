@@ -9,6 +9,7 @@ import torchmetrics
 from torch import Tensor
 
 from wakeml.models.alexnet import alexnet_one_channel
+from wakeml.models.preprocess import standardize_images
 
 
 class WakeClassifier(L.LightningModule):
@@ -58,9 +59,7 @@ class WakeClassifier(L.LightningModule):
 
     def forward(self, images: Tensor) -> Tensor:
         if self.hparams.standardize:
-            mean = images.mean(dim=(-2, -1), keepdim=True)
-            spread = images.std(dim=(-2, -1), keepdim=True)
-            images = (images - mean) / spread.clamp_min(1e-6)
+            images = standardize_images(images)
         return self.net(images)
 
     def on_after_batch_transfer(self, batch: Any, dataloader_idx: int) -> Any:
