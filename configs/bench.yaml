@@ -28,6 +28,7 @@ fidelity:            # cost against error per preset and wake solver, the same s
   enabled: true
   repeats: 5
   threads: [1, null]  # null: all of torch's threads
+  gpu: true           # also time each configuration on the CUDA device, when there is one
 preset_accuracy:     # the accuracy each preset's data gives a small network (preset_accuracy.md, .png)
   enabled: true
   sim: {scene_size_m: 480.0, output_size: 64}   # over sim: a 480 m scene imaged at 64 px

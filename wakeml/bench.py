@@ -43,7 +43,8 @@ def machine_description() -> str:
         pass
     import os
 
-    return f"{model}, {os.cpu_count()} logical CPUs, torch {torch.__version__}, {torch.get_num_threads()} thread(s)"
+    gpu = f", {torch.cuda.get_device_name()}" if torch.cuda.is_available() else ""
+    return f"{model}, {os.cpu_count()} logical CPUs{gpu}, torch {torch.__version__}, {torch.get_num_threads()} thread(s)"
 
 
 def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
@@ -374,9 +375,12 @@ def write_fidelity(
     settings: dict[str, Any], sim: dict[str, Any], out_dir: Path, machine: str
 ) -> list[dict[str, Any]]:
     """Cost against error per preset and solver: fidelity.md, fidelity.csv and fidelity.png."""
-    from wakeml.fidelity_bench import SCENES, bench_fidelity, plot_cost_error
+    from wakeml.fidelity_bench import SCENES, bench_fidelity, gpu_label, plot_cost_error
 
-    rows = bench_fidelity(sim, int(settings["repeats"]), list(settings["threads"]))
+    gpu = gpu_label() if settings.get("gpu", True) else None
+    if gpu is None:
+        print("fidelity: no CUDA device here, so no _gpu columns")
+    rows = bench_fidelity(sim, int(settings["repeats"]), list(settings["threads"]), gpu)
     ships = ", ".join(f"{s.ship} {s.ship_speed:g} m/s heading {s.heading:g} deg" for s in SCENES)
     lines = [
         f"Machine: {machine}",
@@ -387,7 +391,7 @@ def write_fidelity(
         *render_table(rows),
         "",
         "scene_ms_*: one scene with every layer, its wake cached (median over repeats); cold_wake_scene_ms_*: "
-        "the first scene, wake computed; 1t: one thread, Nt: all N. intensity_error, image_error: relative L2 "
+        "the first scene, wake computed; 1t: one thread, Nt: all N, gpu: on the CUDA device when present. intensity_error, image_error: relative L2 "
         "error against reference/integral of the noise-free intensity (the NRCS after velocity bunching and "
         "the response, on the output grid) and of the normalised image, mean over scenes. half_angle_deg: the "
         "wake's half-angle read off the image, the median angle of its wave energy from the track (Kelvin's "

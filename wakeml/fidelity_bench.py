@@ -46,20 +46,33 @@ def _threads(count: int | None) -> int:
     return count or torch.get_num_interop_threads()
 
 
-def _simulator(preset: str, solver: str, sim: dict[str, Any]) -> SarSimulator:
+def _simulator(preset: str, solver: str, sim: dict[str, Any], device: str = "cpu") -> SarSimulator:
     wake = {**sim.get("wake", {}), "solver": solver}
-    return SarSimulator({**sim, "fidelity": preset, "wake": wake, "sea_draws": "wavenumber"})
+    return SarSimulator({**sim, "fidelity": preset, "wake": wake, "sea_draws": "wavenumber"}, device=device)
 
 
-def _cost_ms(preset: str, solver: str, sim: dict[str, Any], repeats: int) -> dict[str, float]:
-    """Scene (wake cached) and cold-wake cost [ms] on the current thread count."""
+def _cost_ms(
+    preset: str, solver: str, sim: dict[str, Any], repeats: int, device: str = "cpu"
+) -> dict[str, float]:
+    """Scene (wake cached) and cold-wake cost [ms] on ``device`` (the current thread count on a CPU)."""
     scene = SCENES[0]
-    timed = _simulator(preset, solver, sim)
+    timed = _simulator(preset, solver, sim, device)
+
+    def one() -> None:
+        timed.simulate([scene])
+        if device.startswith("cuda"):  # kernels run asynchronously: wait for them
+            torch.cuda.synchronize(device)
+
     start = time.perf_counter()
-    timed.simulate([scene])  # the wake is computed here, once
+    one()  # the wake is computed here, once
     cold = time.perf_counter() - start
-    warm = median_seconds(lambda: timed.simulate([scene]), repeats)
+    warm = median_seconds(one, repeats)
     return {"scene_ms": 1e3 * warm, "cold_wake_scene_ms": 1e3 * cold}
+
+
+def gpu_label() -> str | None:
+    """``cuda`` when a CUDA device is present (its costs get a ``_gpu`` column), else None."""
+    return "cuda" if torch.cuda.is_available() else None
 
 
 def relative_error(candidate: torch.Tensor, reference: torch.Tensor) -> float:
@@ -79,8 +92,17 @@ def wake_readings(layers: dict[str, torch.Tensor]) -> tuple[list[float], list[fl
     return angles, wavelengths
 
 
-def bench_fidelity(sim: dict[str, Any], repeats: int, threads: list[int | None]) -> list[dict[str, Any]]:
-    """One row per (preset, solver): costs on each thread count, errors against the reference."""
+def bench_fidelity(
+    sim: dict[str, Any], repeats: int, threads: list[int | None], gpu: str | None = None
+) -> list[dict[str, Any]]:
+    """One row per (preset, solver): costs on each thread count (and on ``gpu``), errors against the reference.
+
+    Args:
+        sim: simulator settings the configurations override.
+        repeats: timed repeats per cost (the median is kept).
+        threads: CPU thread counts timed (None: all of torch's).
+        gpu: a CUDA device to time as well (``gpu_label()``), or None.
+    """
     outputs = {}
     for preset, solver in CONFIGURATIONS:
         outputs[(preset, solver)] = _simulator(preset, solver, sim).simulate(list(SCENES))
@@ -98,6 +120,9 @@ def bench_fidelity(sim: dict[str, Any], repeats: int, threads: list[int | None])
             for key, value in _cost_ms(preset, solver, sim, repeats).items():
                 row[f"{key}_{label}"] = value
         torch.set_num_threads(before)
+        if gpu:
+            for key, value in _cost_ms(preset, solver, sim, repeats, gpu).items():
+                row[f"{key}_gpu"] = value
         layers = outputs[(preset, solver)]
         angles, wavelengths = wake_readings(layers)
         row["intensity_error"] = relative_error(layers["intensity"], reference["intensity"])
