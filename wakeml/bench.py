@@ -414,28 +414,35 @@ def write_preset_accuracy(
     torch.set_num_threads(torch.get_num_interop_threads())
     machine = machine_description()  # this section runs on all threads
     rows = bench_preset_accuracy(protocol, {**sim, **settings.get("sim", {})})
+    lines = preset_accuracy_lines(protocol, rows, machine, torch.get_num_threads())
+    write_report(lines, rows, out_dir / "preset_accuracy", machine)
+    plot_cost_accuracy(rows, out_dir / "preset_accuracy.png", machine, 100.0 / len(protocol.ships))
+    return rows
+
+
+def preset_accuracy_lines(protocol: Any, rows: list[dict[str, Any]], machine: str, threads: int) -> list[str]:
+    """The markdown report of the preset-accuracy protocol (``wakeml.preset_accuracy.Protocol``)."""
     classes = len(protocol.ships)
-    lines = [
+    tests = len(protocol.wakes) * protocol.test_per_wake
+    return [
         f"Machine: {machine}",
         "",
         f"The accuracy each configuration's data gives one small network: {len(protocol.wakes)} wakes "
         f"({classes} ships x speeds {list(protocol.speed_indices)} of Table 1 x headings "
         f"{list(protocol.headings)} deg), {protocol.train_per_wake} training and {protocol.test_per_wake} "
         f"test scenes per wake on separate seas (winds {list(protocol.wind_speeds)} m/s, incidences "
-        f"{list(protocol.incidences)} deg), one network per layer ({', '.join(protocol.layers)}); the compact network "
-        f"(width {protocol.width}) trained {protocol.epochs} epochs with AdamW and a one-cycle rate "
-        f"(peak {protocol.learning_rate:g}), batch {protocol.batch_size}. Chance is {100 / classes:.0f} %.",
+        f"{list(protocol.incidences)} deg), one network per layer ({', '.join(protocol.layers)}); the compact "
+        f"network (width {protocol.width}) trained {protocol.epochs} epochs with AdamW and a one-cycle rate "
+        f"(peak {protocol.learning_rate:g}), batch {protocol.batch_size}. Chance is {100 / classes:.0f} %; "
+        f"on {tests} test scenes one standard error of an accuracy is at most "
+        f"{100 * math.sqrt(0.25 / tests):.1f} points (binomial).",
         "",
         *render_table(rows),
         "",
         "data_s_per_scene: simulating the training and test sets, wakes included, over their scenes, on "
-        f"all {torch.get_num_threads()} threads; train_s: training the network; acc_own: accuracy on the "
-        "test images of the same configuration; acc_on_<preset>/<solver>: on those of another (the same "
-        "scenes and seas).",
+        f"all {threads} threads; train_s: training the network; acc_own: accuracy on the test images of the "
+        "same configuration; acc_on_<preset>/<solver>: on those of another (the same scenes and seas).",
     ]
-    write_report(lines, rows, out_dir / "preset_accuracy", machine)
-    plot_cost_accuracy(rows, out_dir / "preset_accuracy.png", machine, 100.0 / classes)
-    return rows
 
 
 def write_report(
