@@ -46,8 +46,12 @@ def _threads(count: int | None) -> int:
     return count or torch.get_num_interop_threads()
 
 
-def _simulator(preset: str, solver: str, sim: dict[str, Any], device: str = "cpu") -> SarSimulator:
-    wake = {**sim.get("wake", {}), "solver": solver}
+def comparison_simulator(
+    preset: str, solver: str, sim: dict[str, Any], device: str = "cpu", **wake: Any
+) -> SarSimulator:
+    """``sim`` at ``preset`` with the ``solver`` wake (and any other ``wake`` keys), drawing the same
+    sea on every grid (``sea_draws=wavenumber``), so that configurations differ in fidelity only."""
+    wake = {**sim.get("wake", {}), **wake, "solver": solver}
     return SarSimulator({**sim, "fidelity": preset, "wake": wake, "sea_draws": "wavenumber"}, device=device)
 
 
@@ -56,7 +60,7 @@ def _cost_ms(
 ) -> dict[str, float]:
     """Scene (wake cached) and cold-wake cost [ms] on ``device`` (the current thread count on a CPU)."""
     scene = SCENES[0]
-    timed = _simulator(preset, solver, sim, device)
+    timed = comparison_simulator(preset, solver, sim, device)
 
     def one() -> None:
         timed.simulate([scene])
@@ -105,7 +109,7 @@ def bench_fidelity(
     """
     outputs = {}
     for preset, solver in CONFIGURATIONS:
-        outputs[(preset, solver)] = _simulator(preset, solver, sim).simulate(list(SCENES))
+        outputs[(preset, solver)] = comparison_simulator(preset, solver, sim).simulate(list(SCENES))
     reference = outputs[CONFIGURATIONS[-1]]
     ref_angles, ref_wavelengths = wake_readings(reference)
     # Deep-water transverse wavelength 2 pi U^2 / g [m]: the wave whose phase speed is U (S1, k << k_m).

@@ -24,6 +24,7 @@ import torchmetrics.functional as metrics
 from tqdm import tqdm
 
 from wakeml.errors import ParameterError
+from wakeml.fidelity_bench import comparison_simulator
 from wakeml.models.compact import compact_cnn
 from wakeml.models.preprocess import standardize_images
 from wakeml.scene import Scene
@@ -233,9 +234,8 @@ def bench_preset_accuracy(protocol: Protocol, sim: dict[str, Any]) -> list[dict[
     train_sets, test_sets, costs = {}, {}, {}
     for preset, solver in protocol.configurations:
         label = configuration_label(preset, solver)
-        wake = {**sim.get("wake", {}), "solver": solver, "cache_size": max(4, len(protocol.headings))}
-        # The same sea on every grid: the configurations differ in fidelity only.
-        simulator = SarSimulator({**sim, "fidelity": preset, "wake": wake, "sea_draws": "wavenumber"})
+        # Scenes come wake after wake: a few cached wakes are enough.
+        simulator = comparison_simulator(preset, solver, sim, cache_size=max(4, len(protocol.headings)))
         start = time.perf_counter()
         train_sets[label] = simulate_set(
             simulator, train_scenes, protocol.layers, protocol.batch, f"{label} train"
