@@ -18,6 +18,7 @@ bragg_spreading: elfouhaily # the Bragg waves' spreading: cos2s | mitsuyasu | el
 cache_size: 64
 noise_grid: native        # native: speckle and denoiser on the 3.3 m cells' grid, then resize (the seed's); output
 sea_draws: grid          # grid: quickest; wavenumber: the same sea on every grid size (compare presets)
+compile: false            # true: torch.compile fuses the per-pixel work (seconds once per process, then faster)
 components:               # by kind (spectra, spreading, speckle, denoisers), then by name
   elfouhaily: {}
   jonswap: {gamma: 3.3, peak_law: textbook, clamp_to_fully_developed: false}

@@ -20,6 +20,7 @@ from wakeml.scene import Scene
 from wakeml.simulator.batch import SceneBatch, stack
 from wakeml.simulator.cache import LruCache
 from wakeml.simulator.config import SimConfig
+from wakeml.simulator.kernels import fused
 
 TABLE_POINTS = 2048
 """Samples of each interpolation table."""
@@ -69,63 +70,64 @@ class Backscatter:
         low = math.log(2.0 * self.k_e * math.sin(self.min_local_incidence))
         high = math.log(2.0 * self.k_e)
         self._bragg_log_k = (low, (high - low) / (TABLE_POINTS - 1))
+        self._pixels = fused(self._facet_pixels, config.compile)
 
     def __call__(self, batch: SceneBatch, sea: dict[str, Tensor]) -> Tensor:
         """sigma0 (B, rows, n), linear, on the grid of the ``sea`` fields."""
-        wind, wind_dir = batch.wind_speed, batch.wind_dir
-        k_peak = self.spectrum.peak_wavenumber(wind, self.fetch)
-        log_spectrum = UniformTable(
-            self._bragg_log_k[0],
-            self._bragg_log_k[1],
-            stack([self._bragg_log_spectrum(s.wind_speed) for s in batch.scenes]),
+        log_spectra = stack([self._bragg_log_spectrum(s.wind_speed) for s in batch.scenes])
+        offsets = (
+            (3.0 * stack([self._unresolved_slope_variances(s) for s in batch.scenes])).sqrt()
+            if self.unresolved_tilt
+            else None
         )
+        return self._pixels(
+            batch.incidence,
+            sea["slope_x"],
+            sea["slope_y"],
+            sea.get("hydrodynamic"),
+            batch.wind_speed,
+            batch.wind_dir,
+            log_spectra,
+            offsets,
+        )
+
+    def _facet_pixels(
+        self,
+        incidence: Tensor,
+        slope_x: Tensor,
+        slope_y: Tensor,
+        hydrodynamic: Tensor | None,
+        wind: Tensor,
+        wind_dir: Tensor,
+        log_spectra: Tensor,
+        offsets: Tensor | None,
+    ) -> Tensor:
+        """The per-pixel part of ``__call__``: tensors in, sigma0 out (fused by ``sim.compile``).
+
+        Args:
+            incidence, wind, wind_dir: theta [rad], U10 [m/s], the wind's direction [rad], (B, 1, 1).
+            slope_x, slope_y, hydrodynamic: the sea's fields (B, rows, n); hydrodynamic may be None.
+            log_spectra: ln S(k) of each scene on the Bragg table's wavenumbers, (B, TABLE_POINTS).
+            offsets: sqrt(3) times the unresolved slopes' deviations (B, 2, 1), or None.
+        """
+        k_peak = self.spectrum.peak_wavenumber(wind, self.fetch)
+        log_spectrum = UniformTable(self._bragg_log_k[0], self._bragg_log_k[1], log_spectra)
 
         def psi_pair(k: Tensor, phi: Tensor) -> Tensor:
             omni = torch.exp(log_spectrum(torch.log(k)))
             return omni * opposed_sum(self.spreading, phi - wind_dir, k, k_peak, wind) / k
 
-        def facets(slope_x: Tensor, slope_y: Tensor) -> Tensor:
+        def facets(sx: Tensor, sy: Tensor) -> Tensor:
             return radar.facet_nrcs(
-                batch.incidence,
-                slope_x,
-                slope_y,
-                self.k_e,
-                psi_pair,
-                self._coefficients.columns,
-                self.min_local_incidence,
+                incidence, sx, sy, self.k_e, psi_pair, self._coefficients.columns, self.min_local_incidence
             )
 
-        sigma = facets(sea["slope_x"], sea["slope_y"])
-        if self.unresolved_tilt:
-            sigma = self._tilted_by_unresolved_waves(sigma, facets, batch, sea["slope_x"], sea["slope_y"])
-        if "hydrodynamic" in sea:
-            sigma = sigma * (1.0 + sea["hydrodynamic"]).clamp_min(0.0)
+        sigma = facets(slope_x, slope_y)
+        if offsets is not None:
+            sigma = _tilted_by_unresolved_waves(sigma, facets, offsets, slope_x, slope_y)
+        if hydrodynamic is not None:
+            sigma = sigma * (1.0 + hydrodynamic).clamp_min(0.0)
         return sigma
-
-    def _tilted_by_unresolved_waves(
-        self,
-        sigma: Tensor,
-        facets: Callable[[Tensor, Tensor], Tensor],
-        batch: SceneBatch,
-        slope_x: Tensor,
-        slope_y: Tensor,
-    ) -> Tensor:
-        """sigma averaged over the slopes of the waves the grid does not resolve (R15).
-
-        Per axis a three-point Gauss-Hermite average, nodes 0 and +-sqrt(3) s_a with weights
-        2/3 and 1/6 (exact for polynomials in the slope up to degree 5); the two axes add.
-        """
-        variances = stack([self._unresolved_slope_variances(s) for s in batch.scenes])
-        offsets = (3.0 * variances).sqrt()
-        out = sigma
-        for axis in (0, 1):
-            h = offsets[:, axis].reshape(-1, 1, 1)
-            if axis == 0:
-                plus, minus = facets(slope_x + h, slope_y), facets(slope_x - h, slope_y)
-            else:
-                plus, minus = facets(slope_x, slope_y + h), facets(slope_x, slope_y - h)
-            out = out + (plus + minus - 2.0 * sigma) / 6.0
-        return out
 
     def _unresolved_slope_variances(self, scene: Scene) -> Tensor:
         """(<s_x^2>, <s_y^2>) (2, 1) of the waves from the grid's shortest to k_B / N, cached per scene geometry."""
@@ -158,3 +160,32 @@ class Backscatter:
             return torch.log(omni.clamp_min(torch.finfo(self.dtype).tiny))
 
         return self.cache.get(("bragg", wind_speed), build)
+
+
+def _tilted_by_unresolved_waves(
+    sigma: Tensor,
+    facets: Callable[[Tensor, Tensor], Tensor],
+    offsets: Tensor,
+    slope_x: Tensor,
+    slope_y: Tensor,
+) -> Tensor:
+    """sigma averaged over the slopes of the waves the grid does not resolve (R15).
+
+    Per axis a three-point Gauss-Hermite average, nodes 0 and +-sqrt(3) s_a with weights
+    2/3 and 1/6 (exact for polynomials in the slope up to degree 5); the two axes add.
+
+    Args:
+        sigma: the facets' NRCS at the resolved slopes.
+        facets: (slope_x, slope_y) -> NRCS.
+        offsets: sqrt(3) s_a per scene and axis, (B, 2, 1).
+        slope_x, slope_y: the resolved slopes.
+    """
+    out = sigma
+    for axis in (0, 1):
+        h = offsets[:, axis].reshape(-1, 1, 1)
+        if axis == 0:
+            plus, minus = facets(slope_x + h, slope_y), facets(slope_x - h, slope_y)
+        else:
+            plus, minus = facets(slope_x, slope_y + h), facets(slope_x, slope_y - h)
+        out = out + (plus + minus - 2.0 * sigma) / 6.0
+    return out

@@ -9,7 +9,7 @@ import torch
 
 from wakeml import plugins
 from wakeml.errors import ParameterError, check_choice, check_range
-from wakeml.settings import field_names, reject_unknown
+from wakeml.settings import field_names, flag, reject_unknown
 from wakeml.simulator.platforms import PLATFORM_KEYS, PLATFORMS
 
 
@@ -194,6 +194,10 @@ class SimConfig:
             the n x n grid, the quickest) or ``wavenumber`` (each Fourier bin keyed by its
             wavenumber, so every grid size over one scene draws the same sea and presets
             can be compared pixel by pixel; about 10x the cost of the draw).
+        compile: fuse the per-pixel work of the facet NRCS, velocity bunching and the median
+            filter with ``torch.compile`` (``wakeml.simulator.kernels``): a few seconds of
+            compilation once per process (cached on disk across processes), then several
+            times quicker. Off, every stage runs eagerly; the two agree to float rounding.
     """
 
     name: str = "sar"
@@ -216,6 +220,7 @@ class SimConfig:
     cache_size: int = 64
     sea_draws: str = "grid"
     noise_grid: str = "native"
+    compile: bool = False
 
     def __post_init__(self) -> None:
         check_choice("sim.fidelity", self.fidelity, list(FIDELITY_PRESETS))
@@ -224,6 +229,7 @@ class SimConfig:
             object.__setattr__(self, "radar", RadarConfig(**PLATFORMS[self.platform].radar))
         check_choice("sim.sea_draws", self.sea_draws, ["grid", "wavenumber"])
         check_choice("sim.noise_grid", self.noise_grid, ["native", "output"])
+        flag("sim.compile", self.compile)
         if self.grid_size is not None:
             check_range("sim.grid_size", self.grid_size, 64, 4096)
         if self.precision is not None:

@@ -33,6 +33,7 @@ from wakeml.simulator.imaging import (
     range_to_velocity,
     speckle_generators,
 )
+from wakeml.simulator.kernels import fused
 from wakeml.simulator.plan import Plan
 from wakeml.simulator.sea import SeaSynthesis, add_wake
 from wakeml.simulator.wake import WakeGrid, WakeSolver, solver_of
@@ -101,6 +102,9 @@ class SarSimulator:
         )
         self.speckle = plugins.build("speckle", config.speckle, config.speckle_params())
         self.denoiser = plugins.build("denoiser", config.denoiser, config.component_params(config.denoiser))
+        # Only the built-in filters are known to be plain tensor code that inductor can fuse.
+        builtin = type(self.denoiser).__module__.startswith("wakeml.")
+        self._denoise = fused(self.denoiser.__call__, config.compile and builtin)
         self.wake_solver: WakeSolver = solver_of(config.wake_solver, config.wake)
         self.grid = SimGrid(config, self.device)
         spectra: LruCache[Any] = LruCache(config.cache_size)
@@ -227,7 +231,7 @@ class SarSimulator:
         run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
 
     def _run_denoise(self, run: _Run) -> None:
-        denoised = self.denoiser(run.noise_grid["noisy_intensity"], self.speckle.statistics)
+        denoised = self._denoise(run.noise_grid["noisy_intensity"], self.speckle.statistics)
         run.layers["denoised_intensity"] = resize_images(denoised, self.config.output_size)
 
     def _run_normalise(self, run: _Run) -> None:

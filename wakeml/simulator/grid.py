@@ -50,10 +50,13 @@ class SimGrid:
         m = self.margin
         if m == 0:
             return field
-        reps = math.ceil(m / field.shape[1])
+        rows = field.shape[1]
+        if m <= rows:
+            return torch.cat([field[:, rows - m :], field, field[:, :m]], dim=1)
+        reps = math.ceil(m / rows)
         tiled = torch.cat([field] * (2 * reps + 1), dim=1)
-        start = reps * field.shape[1] - m
-        return tiled[:, start : start + field.shape[1] + 2 * m]
+        start = reps * rows - m
+        return tiled[:, start : start + rows + 2 * m]
 
     def crop(self, field: Tensor) -> Tensor:
         """The scene rows of a margin-extended field."""

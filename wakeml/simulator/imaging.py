@@ -16,6 +16,7 @@ from wakeml.seeds import SPECKLE_STREAM, THERMAL_NOISE_STREAM
 from wakeml.simulator.batch import generator
 from wakeml.simulator.config import RadarConfig, SimConfig
 from wakeml.simulator.grid import SimGrid
+from wakeml.simulator.kernels import fused
 from wakeml.simulator.plan import NORMALISED
 
 
@@ -40,6 +41,7 @@ class Imaging:
         self.resolution_m = (config.radar.resolution_az_m, config.radar.resolution_rg_m)
         self.output_size = config.output_size
         self.noise_size = config.noise_size
+        self._bunch = fused(bunching.velocity_bunching, config.compile)
 
     def __call__(
         self, nrcs: Tensor, sea: dict[str, Tensor], beta: Tensor, wake_elevation: Tensor | None
@@ -61,7 +63,7 @@ class Imaging:
         bunched = nrcs
         if "radial_velocity" in sea:
             shift = bunching.azimuth_displacement(beta, sea["radial_velocity"])
-            bunched = bunching.velocity_bunching(nrcs, shift, spacing)
+            bunched = self._bunch(nrcs, shift, spacing)
         bunched = self.grid.crop(bunched)
         resolved = resolution.resolve_and_resample(bunched, spacing, *self.resolution_m, self.noise_size)
         # The response and the band limit ring slightly below zero next to dark cells.
@@ -82,13 +84,15 @@ def sea_reference(nrcs: Tensor, wake_elevation: Tensor | None) -> Tensor:
     means = []
     for i, scene in enumerate(nrcs):
         values = scene.double()
+        mean = values.mean()
         if wake_elevation is not None:
             wake = wake_elevation[i].abs()
             peak = float(wake.max())
             sea = wake <= 0.01 * peak
-            if peak > 0 and int(sea.sum()) >= 0.1 * sea.numel():
-                values = values[sea]
-        means.append(values.mean())
+            count = int(sea.sum())
+            if peak > 0 and count >= 0.1 * sea.numel():
+                mean = torch.where(sea, values, 0.0).sum() / count
+        means.append(mean)
     reference = torch.stack(means).to(nrcs.dtype).reshape(-1, 1, 1)
     return reference.clamp_min(torch.finfo(nrcs.dtype).tiny)
 

@@ -1,0 +1,73 @@
+"""sim.compile: the fused kernels give the eager layers to float rounding, and fall back when they cannot compile."""
+
+import pytest
+import torch
+
+from tests.bench.test_stability import FLOAT32_TOLERANCE
+from tests.conftest import SMALL_SIM
+from wakeml import SarSimulator, Scene
+from wakeml.simulator import kernels
+
+SCENES = [
+    Scene(
+        ship="passenger_i",
+        ship_speed=8.0,
+        heading=45.0,
+        wind_speed=6.0,
+        wind_dir=30.0,
+        incidence=32.5,
+        seed=3,
+    ),
+    Scene(ship="none", wind_speed=10.0, wind_dir=200.0, incidence=20.0, seed=4),
+]
+
+
+def _distance(a: torch.Tensor, b: torch.Tensor) -> float:
+    a, b = a.double(), b.double()
+    return float((a - b).norm() / b.norm().clamp_min(1e-300))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("unresolved_tilt", [False, True])
+def test_compiled_layers_equal_the_eager_ones_within_the_float32_tolerance(unresolved_tilt):
+    settings = {**SMALL_SIM, "radar": {"unresolved_tilt": unresolved_tilt}}
+    eager = SarSimulator({**settings, "compile": False}).simulate(SCENES)
+    fused = SarSimulator({**settings, "compile": True}).simulate(SCENES)
+    for name, reference in eager.items():
+        assert fused[name].shape == reference.shape, name
+        assert _distance(fused[name], reference) < FLOAT32_TOLERANCE / 10, name
+
+
+def test_a_failed_compilation_warns_once_and_runs_eagerly(monkeypatch):
+    calls = []
+
+    def broken(fn, **kwargs):
+        def run(*args, **kw):
+            calls.append(1)
+            raise torch._dynamo.exc.BackendCompilerFailed(lambda: None, RuntimeError("no compiler"), None)
+
+        return run
+
+    monkeypatch.setattr(torch, "compile", broken)
+    monkeypatch.setitem(kernels._FALLBACK, "eager", False)
+    double = kernels.fused(lambda x: 2 * x, True)
+    with pytest.warns(RuntimeWarning, match="sim.compile"):
+        assert double(torch.ones(2)).tolist() == [2.0, 2.0]
+    assert double(torch.ones(1)).tolist() == [2.0]  # no second attempt, no second warning
+    assert calls == [1]
+    monkeypatch.setitem(kernels._FALLBACK, "eager", False)
+
+
+@pytest.mark.slow
+def test_the_compiled_median_is_the_eager_one_exactly():
+    noisy = torch.rand(2, 40, 40)
+    simulator = SarSimulator({**SMALL_SIM, "compile": True})
+    statistics = simulator.speckle.statistics
+    assert torch.equal(simulator._denoise(noisy, statistics), simulator.denoiser(noisy, statistics))
+
+
+def test_off_returns_the_function_itself():
+    def fn(x):
+        return x
+
+    assert kernels.fused(fn, False) is fn

@@ -1,0 +1,57 @@
+"""The stages' per-pixel work fused by ``torch.compile`` when ``sim.compile`` is on (docs/design.md §3.7).
+
+The facet NRCS, velocity bunching and the median filter are chains of tens of
+elementwise passes over the grid; run one pass at a time each reads and writes the
+whole grid again, and memory traffic, not arithmetic, sets their cost. Inductor
+fuses each chain into one vectorised C++ loop. Its compiled code is cached on disk
+(``TORCHINDUCTOR_CACHE_DIR``, by default under the temporary directory), so a
+process pays the compilation once (seconds) and later processes, DataLoader workers
+included, reuse it.
+
+Compiled and eager kernels compute the same expressions; they differ by float
+rounding only (fused multiply-adds, vectorised transcendentals), well inside the
+float32 tolerance of the stability tests. A machine without a working C++ compiler
+falls back to the eager kernels with one warning.
+"""
+
+import functools
+import warnings
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import torch
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+_FALLBACK: dict[str, bool] = {"eager": False}
+"""Set once compilation has failed in this process: every kernel then runs eagerly."""
+
+
+def fused(fn: F, enabled: bool) -> F:
+    """``fn`` compiled by inductor when ``enabled`` (dynamic in the batch size), else ``fn`` itself.
+
+    Args:
+        fn: a function of tensors (and of settings fixed for its owner's life).
+        enabled: ``sim.compile``.
+    """
+    if not enabled:
+        return fn
+    compiled = torch.compile(fn, dynamic=None)
+
+    @functools.wraps(fn)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        if _FALLBACK["eager"]:
+            return fn(*args, **kwargs)
+        try:
+            return compiled(*args, **kwargs)
+        except torch._dynamo.exc.BackendCompilerFailed as error:  # no compiler, or it failed
+            _FALLBACK["eager"] = True
+            warnings.warn(
+                f"sim.compile: torch.compile failed ({type(error.inner_exception).__name__}); "
+                "the simulator runs its eager kernels",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+            return fn(*args, **kwargs)
+
+    return run  # type: ignore[return-value]
