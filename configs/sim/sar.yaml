@@ -59,3 +59,5 @@ wake:
   integral_oversampling: 2.0
   integral_damping: 0.0
   cache_size: 32
+  rotate: null              # solve once per ship and speed at heading 0, turn to each heading; null: fft only
+  ship_frame_cache_size: 64

@@ -51,7 +51,7 @@ def test_a_failed_compilation_warns_once_and_runs_eagerly(monkeypatch):
     monkeypatch.setattr(torch, "compile", broken)
     monkeypatch.setitem(kernels._FALLBACK, "eager", False)
     double = kernels.fused(lambda x: 2 * x, True)
-    with pytest.warns(RuntimeWarning, match="sim.compile"):
+    with pytest.warns(RuntimeWarning, match=r"sim\.compile"):
         assert double(torch.ones(2)).tolist() == [2.0, 2.0]
     assert double(torch.ones(1)).tolist() == [2.0]  # no second attempt, no second warning
     assert calls == [1]

@@ -8,13 +8,18 @@ from torch import Tensor
 
 from wakeml.errors import ParameterError
 from wakeml.physics.kelvin import KELVIN_HALF_ANGLE, Hull, kelvin_wavenumber, transverse_wavelength
+from wakeml.simulator.config import WakeConfig
 from wakeml.simulator.wake import (
+    SHIP_FRAME_FIELDS,
     WAKE_FIELDS,
     FFTWakeSolver,
     IntegralWakeSolver,
+    RotatedWakeSolver,
     WakeGrid,
+    field_transfer,
     scene_offsets,
     ship_frame,
+    solver_of,
 )
 
 GRID = WakeGrid(256, 3.75, torch.float64)  # the 960 m scene on a 3.75 m grid
@@ -169,3 +174,84 @@ def test_both_solvers_are_finite_at_low_and_high_froude_numbers(speed, hull, dty
 def test_hull_dimensions_are_validated():
     with pytest.raises(ParameterError, match=r"hull\.beam = 0\.1 m is outside its valid range"):
         Hull(100.0, 0.1, 5.0)
+
+
+# ------------------------------------------------------------------ rotated wakes
+SMALL_GRID = WakeGrid(96, 2.5, torch.float64, "cpu", 8)  # a 240 m scene with azimuth margins
+SMALL_HULL = Hull(40.0, 8.0, 3.0)
+
+
+@pytest.fixture(scope="module")
+def rotated_integral():
+    return RotatedWakeSolver(IntegralWakeSolver())
+
+
+@pytest.mark.parametrize("heading", [0.0, 90.0, 180.0, 270.0])
+def test_a_wake_turned_by_quarter_turns_is_the_direct_solution(rotated_integral, heading):
+    """At multiples of 90 deg the rotated grid's points are nodes of the heading-0 grid: no
+    interpolation error is left, only the integral's theta sampling, which follows the extent of
+    the grid it is evaluated on (under 1.5 %; a vector or MTF part turned the wrong way is ~100 %)."""
+    direct = IntegralWakeSolver().solve(SMALL_HULL, 6.0, heading, SMALL_GRID, MU)
+    turned = rotated_integral.solve(SMALL_HULL, 6.0, heading, SMALL_GRID, MU)
+    for name in WAKE_FIELDS:
+        error = float((turned[name] - direct[name]).norm() / direct[name].norm())
+        assert error < 0.015, (name, error)
+    assert float((turned["elevation"] - direct["elevation"]).norm() / direct["elevation"].norm()) < 3e-4
+
+
+@pytest.mark.parametrize("heading", [30.0, 200.0])
+def test_a_wake_turned_to_any_heading_is_within_the_interpolation_error(rotated_integral, heading):
+    direct = IntegralWakeSolver().solve(SMALL_HULL, 6.0, heading, SMALL_GRID, MU)
+    turned = rotated_integral.solve(SMALL_HULL, 6.0, heading, SMALL_GRID, MU)
+    x_s, y_s = _frame(SMALL_GRID, heading)
+    far = (x_s > 40.0) & (y_s.abs() < x_s * math.tan(KELVIN_HALF_ANGLE) + 10.0)
+    for name in WAKE_FIELDS:
+        error = float((turned[name] - direct[name])[far].norm() / direct[name][far].norm())
+        assert 0.0 < error < 0.08, (name, error)  # measured 3-6 % on this 2.5 m grid
+
+
+def test_each_ship_and_speed_is_solved_once_at_heading_zero():
+    solves = []
+    rotated = RotatedWakeSolver(_Counting(IntegralWakeSolver(), solves))
+    for heading in (10.0, 75.0, 300.0):
+        rotated.solve(SMALL_HULL, 6.0, heading, SMALL_GRID, MU)
+    rotated.solve(SMALL_HULL, 7.0, 10.0, SMALL_GRID, MU)
+    assert solves == [0.0, 0.0]
+
+
+class _Counting:
+    def __init__(self, base, calls):
+        self.base, self.calls = base, calls
+
+    def solve(self, hull, speed, heading, grid, mu, fields=WAKE_FIELDS):
+        self.calls.append(heading)
+        return self.base.solve(hull, speed, heading, grid, mu, fields)
+
+
+def test_the_hydrodynamic_parts_combine_to_the_mtf_of_any_look():
+    kx, ky = torch.randn(50, dtype=torch.float64), torch.randn(50, dtype=torch.float64)
+    k, omega = torch.hypot(kx, ky), torch.randn(50, dtype=torch.float64)
+    parts = {
+        n: field_transfer(n, kx, ky, k, omega, MU)
+        for n in ("hydrodynamic_xx", "hydrodynamic_xy", "hydrodynamic")
+    }
+    angle = 0.7
+    lx, ly = math.sin(angle), math.cos(angle)
+    combined = (
+        lx * lx * parts["hydrodynamic_xx"]
+        + 2 * lx * ly * parts["hydrodynamic_xy"]
+        + ly * ly * parts["hydrodynamic"]
+    )
+    # The MTF of a radar looking along l: the +y one of the wavevector turned so that l becomes +y.
+    turned = field_transfer("hydrodynamic", kx * ly - ky * lx, kx * lx + ky * ly, k, omega, MU)
+    assert torch.allclose(combined, turned, rtol=1e-12, atol=1e-12)
+    assert set(parts) < set(SHIP_FRAME_FIELDS)
+
+
+def test_rotation_is_the_fft_default_and_never_the_integral_one():
+    assert isinstance(solver_of("fft", WakeConfig()), RotatedWakeSolver)
+    assert isinstance(solver_of("integral", WakeConfig()), IntegralWakeSolver)
+    assert isinstance(solver_of("fft", WakeConfig(rotate=False)), FFTWakeSolver)
+    assert isinstance(solver_of("integral", WakeConfig(rotate=True)), RotatedWakeSolver)
+    with pytest.raises(ParameterError, match=r"sim\.wake\.rotate"):
+        WakeConfig(rotate="yes")

@@ -50,6 +50,11 @@ class WakeConfig:
         integral_oversampling: theta samples per the phase-derivative minimum.
         integral_damping: the integral solver's Rayleigh damping [1/m] (0: none).
         cache_size: how many wakes to keep; a wake depends on ship, speed and heading only.
+        rotate: solve each (ship, speed) once at heading 0 and turn it to every heading
+            (``wakeml.simulator.wake.RotatedWakeSolver``); ``None``: on for the ``fft`` solver,
+            off for ``integral`` (whose exactness the interpolation would spoil).
+        ship_frame_cache_size: how many heading-0 wakes to keep (the seed's grid has 60
+            ships x speeds; each takes 9 fields of the rotated grid, 25 MB at ``standard``).
     """
 
     solver: Literal["fft", "integral"] | None = None
@@ -60,8 +65,13 @@ class WakeConfig:
     integral_oversampling: float = 2.0
     integral_damping: float = 0.0
     cache_size: int = 32
+    rotate: bool | None = None
+    ship_frame_cache_size: int = 64
 
     def __post_init__(self) -> None:
+        if self.rotate is not None:
+            flag("sim.wake.rotate", self.rotate)
+        check_range("sim.wake.ship_frame_cache_size", self.ship_frame_cache_size, 0, 100_000)
         if self.solver is not None:
             check_choice("sim.wake.solver", self.solver, ["fft", "integral"])
         check_choice("sim.wake.hull_form", self.hull_form, ["wigley", "wall_sided"])

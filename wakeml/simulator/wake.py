@@ -17,6 +17,7 @@ theory is singular and SynthWakeSAR images show no ship.
   rotating coordinates. No wrap and, by default, no damping.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Literal, Protocol
@@ -31,6 +32,7 @@ from wakeml.physics.kelvin import (
     free_wave_amplitude,
     kelvin_wavenumber,
 )
+from wakeml.simulator.cache import LruCache
 from wakeml.simulator.config import WakeConfig
 
 WAKE_FIELDS: tuple[str, ...] = (  # each (rows, n) on the wake grid
@@ -42,6 +44,21 @@ WAKE_FIELDS: tuple[str, ...] = (  # each (rows, n) on the wake grid
     "range_velocity",
 )
 """The fields every solver returns [m, -, -, -, m/s, m/s]."""
+
+SHIP_FRAME_FIELDS: tuple[str, ...] = (
+    "elevation",
+    "slope_x",
+    "slope_y",
+    "vertical_velocity",
+    "azimuth_velocity",
+    "range_velocity",
+    "hydrodynamic_xx",
+    "hydrodynamic_xy",
+    "hydrodynamic",
+)
+"""What a wake solved once at heading 0 needs to be turned to any heading: the elevation, both
+components of each vector and the three parts of the hydrodynamic modulation (see
+``RotatedWakeSolver``)."""
 
 TAPER_START = 0.8
 """Fraction of the Nyquist wavenumber where the band-limiting roll-off starts."""
@@ -74,9 +91,16 @@ class WakeSolver(Protocol):
     """What the simulator needs from a wake solver."""
 
     def solve(
-        self, hull: Hull, speed: float, heading_deg: float, grid: WakeGrid, relaxation_rate: float
+        self,
+        hull: Hull,
+        speed: float,
+        heading_deg: float,
+        grid: WakeGrid,
+        relaxation_rate: float,
+        fields: tuple[str, ...] = WAKE_FIELDS,
     ) -> dict[str, Tensor]:
-        """The ``WAKE_FIELDS`` of a ship of ``hull`` at ``speed`` [m/s] and ``heading_deg``."""
+        """The ``fields`` (``WAKE_FIELDS`` or any of ``SHIP_FRAME_FIELDS``) of a ship of ``hull``
+        at ``speed`` [m/s] and ``heading_deg``."""
         ...
 
 
@@ -85,6 +109,48 @@ def band_taper(k: Tensor, nyquist: float) -> Tensor:
     start = TAPER_START * nyquist
     x = ((k - start) / (nyquist - start)).clamp(0.0, 1.0)
     return 0.5 * (1.0 + torch.cos(math.pi * x))
+
+
+def field_transfer(
+    name: str, kx: Tensor, ky: Tensor, k: Tensor, omega: Tensor, relaxation_rate: float
+) -> Tensor | None:
+    """What multiplies the elevation's spectrum to give field ``name`` (K6, R8, R10); None for the elevation.
+
+    ``hydrodynamic`` is the MTF of a radar looking along +y (k_y^2 / k); ``hydrodynamic_xx`` and
+    ``hydrodynamic_xy`` are the same with k_x^2 / k and k_x k_y / k, so that the MTF of any
+    look direction (l_x, l_y) is l_x^2 xx + 2 l_x l_y xy + l_y^2 yy.
+
+    Args:
+        name: one of ``SHIP_FRAME_FIELDS``.
+        kx, ky, k: wavevector components and magnitude [rad/m] (k > 0 where it matters).
+        omega: the wake's own frequency k . V_s [rad/s].
+        relaxation_rate: mu [1/s].
+    """
+    zero = torch.zeros_like(k)
+    if name == "elevation":
+        return None
+    if name == "slope_x":
+        return torch.complex(zero, kx.expand_as(k))
+    if name == "slope_y":
+        return torch.complex(zero, ky.expand_as(k))
+    if name == "vertical_velocity":
+        return torch.complex(zero, -omega)
+    if name == "azimuth_velocity":
+        return torch.complex(omega * kx / k, zero)
+    if name == "range_velocity":
+        return torch.complex(omega * ky / k, zero)
+    kx, ky = kx.expand_as(k), ky.expand_as(k)
+    if name == "hydrodynamic":
+        return radar.hydrodynamic_mtf(kx, ky, omega, relaxation_rate)
+    if name == "hydrodynamic_xx":  # the MTF is k-symmetric: swapping the axes looks along x
+        return radar.hydrodynamic_mtf(ky, kx, omega, relaxation_rate)
+    if name == "hydrodynamic_xy":  # k_x k_y = (u^2 - v^2) / 2 with u, v the 45 deg components
+        u, v = (kx + ky) / math.sqrt(2.0), (ky - kx) / math.sqrt(2.0)
+        return 0.5 * (
+            radar.hydrodynamic_mtf(v, u, omega, relaxation_rate)
+            - radar.hydrodynamic_mtf(u, v, omega, relaxation_rate)
+        )
+    raise ValueError(f"unknown wake field {name!r}; valid: {', '.join(SHIP_FRAME_FIELDS)}")
 
 
 def ship_frame(x: Tensor, y: Tensor, heading: float) -> tuple[Tensor, Tensor]:
@@ -110,11 +176,13 @@ def hull_taper(x_s: Tensor, y_s: Tensor, hull: Hull, spacing: float) -> Tensor:
     return x * x * (3.0 - 2.0 * x)
 
 
-def _finish(fields: dict[str, Tensor], grid: WakeGrid, hull: Hull, heading: float) -> dict[str, Tensor]:
+def _finish(
+    fields: dict[str, Tensor], grid: WakeGrid, hull: Hull, heading: float, names: tuple[str, ...]
+) -> dict[str, Tensor]:
     dx, dy = scene_offsets(grid, torch.float64)
     x_s, y_s = ship_frame(dx, dy, heading)
     taper = hull_taper(x_s, y_s, hull, grid.spacing).to(grid.dtype)
-    return {name: (fields[name].to(grid.dtype) * taper).contiguous() for name in WAKE_FIELDS}
+    return {name: (fields[name].to(grid.dtype) * taper).contiguous() for name in names}
 
 
 @dataclass(frozen=True)
@@ -138,7 +206,13 @@ class FFTWakeSolver:
         return self.damping_bins * 2.0 * math.pi / (self.pad * grid.size * grid.spacing)
 
     def solve(
-        self, hull: Hull, speed: float, heading_deg: float, grid: WakeGrid, relaxation_rate: float
+        self,
+        hull: Hull,
+        speed: float,
+        heading_deg: float,
+        grid: WakeGrid,
+        relaxation_rate: float,
+        fields: tuple[str, ...] = WAKE_FIELDS,
     ) -> dict[str, Tensor]:
         m, spacing, dtype = self.pad * grid.size, grid.spacing, grid.dtype
         heading = math.radians(heading_deg)
@@ -166,27 +240,20 @@ class FFTWakeSolver:
         kx, ky, k = kx.to(dtype), ky.to(dtype), k.to(dtype)
         omega = speed * (kx * c + ky * s)  # k . V_s, the wake's own frequency (K6)
         k_safe = k.clamp_min(0.5 * dk)
-        transfers = {
-            "elevation": None,
-            "slope_x": torch.complex(torch.zeros_like(kx.expand_as(k)), kx.expand_as(k)),
-            "slope_y": torch.complex(torch.zeros_like(k), ky.expand_as(k)),
-            "hydrodynamic": radar.hydrodynamic_mtf(kx.expand_as(k), ky.expand_as(k), omega, relaxation_rate),
-            "vertical_velocity": torch.complex(torch.zeros_like(k), -omega),
-            "range_velocity": torch.complex(omega * ky / k_safe, torch.zeros_like(k)),
-        }
+        transfers = {name: field_transfer(name, kx, ky, k_safe, omega, relaxation_rate) for name in fields}
         area = (m * spacing) ** 2
-        fields = {}
+        out = {}
         for name, transfer in transfers.items():
             full = spectrum if transfer is None else spectrum * transfer
             field = torch.fft.irfft2(full, s=(m, m), norm="forward") / area
             # Rows -margin..-1 of the scene are the periodic domain's last rows.
-            fields[name] = torch.roll(field, grid.margin, dims=0)[: grid.rows, : grid.size]
+            out[name] = torch.roll(field, grid.margin, dims=0)[: grid.rows, : grid.size]
         if self.compensate_damping:
             dx, dy = scene_offsets(grid, dtype)
             x_s, _ = ship_frame(dx, dy, heading)
             gain = torch.exp(eps * x_s.clamp_min(0.0))
-            fields = {name: field * gain for name, field in fields.items()}
-        return _finish(fields, grid, hull, heading)
+            out = {name: field * gain for name, field in out.items()}
+        return _finish(out, grid, hull, heading, fields)
 
 
 @dataclass(frozen=True)
@@ -223,14 +290,20 @@ class IntegralWakeSolver:
         return torch.atan(t), (edges[1:] - edges[:-1]) / (1.0 + t * t)
 
     def solve(
-        self, hull: Hull, speed: float, heading_deg: float, grid: WakeGrid, relaxation_rate: float
+        self,
+        hull: Hull,
+        speed: float,
+        heading_deg: float,
+        grid: WakeGrid,
+        relaxation_rate: float,
+        fields: tuple[str, ...] = WAKE_FIELDS,
     ) -> dict[str, Tensor]:
         heading = math.radians(heading_deg)
         k0 = kelvin_wavenumber(speed)
         shape = (grid.rows, grid.size)
-        zeros = {name: torch.zeros(shape, dtype=torch.float64, device=grid.device) for name in WAKE_FIELDS}
+        zeros = {name: torch.zeros(shape, dtype=torch.float64, device=grid.device) for name in fields}
         if k0 >= grid.nyquist:
-            return _finish(zeros, grid, hull, heading)  # even the transverse waves are below the grid
+            return _finish(zeros, grid, hull, heading, fields)  # even the transverse waves are below the grid
         dx, dy = scene_offsets(grid, torch.float64)
         x_s, y_s = ship_frame(dx, dy, heading)
         # The wedge, widened by three widths of the cusp's Airy caustic, (x / k0^2)^(1/3), and two cells.
@@ -238,13 +311,13 @@ class IntegralWakeSolver:
         inside = (x_s > 0) & (y_s.abs() <= x_s * math.tan(KELVIN_HALF_ANGLE) + margin)
         index = inside.reshape(-1).nonzero().squeeze(1)
         if index.numel() == 0:
-            return _finish(zeros, grid, hull, heading)
+            return _finish(zeros, grid, hull, heading, fields)
         xs, ys = x_s.reshape(-1)[index], y_s.reshape(-1)[index]
         theta, weight = self.theta_samples(speed, grid, float(xs.abs().max()), float(ys.abs().max()))
         theta, weight = theta.to(grid.device), weight.to(grid.device)
-        factors = self._factors(theta, weight, hull, speed, heading, grid, relaxation_rate)
+        factors = self._factors(theta, weight, hull, speed, heading, grid, relaxation_rate, fields)
         sec, tan = 1.0 / torch.cos(theta), torch.tan(theta)
-        values = torch.empty(index.numel(), len(WAKE_FIELDS), dtype=torch.float64, device=grid.device)
+        values = torch.empty(index.numel(), len(fields), dtype=torch.float64, device=grid.device)
         for start in range(0, index.numel(), self.chunk):
             x = xs[start : start + self.chunk, None]
             y = ys[start : start + self.chunk, None]
@@ -256,11 +329,11 @@ class IntegralWakeSolver:
             waves = torch.polar(magnitude, phase)
             values[start : start + self.chunk] = (waves @ factors).real
         out = {}
-        for i, name in enumerate(WAKE_FIELDS):
+        for i, name in enumerate(fields):
             flat = torch.zeros(shape[0] * shape[1], dtype=torch.float64, device=grid.device)
             flat[index] = values[:, i]
             out[name] = flat.reshape(shape)
-        return _finish(out, grid, hull, heading)
+        return _finish(out, grid, hull, heading, fields)
 
     def _factors(
         self,
@@ -271,6 +344,7 @@ class IntegralWakeSolver:
         heading: float,
         grid: WakeGrid,
         relaxation_rate: float,
+        fields: tuple[str, ...],
     ) -> Tensor:
         """Per-theta complex weights (n_theta, fields): amplitude, taper, d theta and each field's factor (K7-K9)."""
         k0 = kelvin_wavenumber(speed)
@@ -284,27 +358,117 @@ class IntegralWakeSolver:
         ky = -s * k_along + c * k_across
         k = k0 * sec * sec
         omega = -speed * k_along
-        hydro = radar.hydrodynamic_mtf(kx, ky, omega, relaxation_rate)
-        columns = [
-            torch.ones_like(amplitude),
-            1j * kx,
-            1j * ky,
-            hydro,
-            -1j * omega,
-            omega * ky / k + 0j,
-        ]
+        transfers = [field_transfer(name, kx, ky, k, omega, relaxation_rate) for name in fields]
+        columns = [torch.ones_like(amplitude) if t is None else t for t in transfers]
         return torch.stack([amplitude * col for col in columns], dim=1)
+
+
+class RotatedWakeSolver:
+    """Any solver's wake solved once per (hull, speed) at heading 0, then turned to each heading (§3.6).
+
+    A steady wake is the heading-0 wake rotated with its ship: a scalar field at scene offset
+    d is the heading-0 field at R d, R the rotation of ``ship_frame``; the slopes and the
+    horizontal orbital velocity are vectors and turn with it; the hydrodynamic MTF, which
+    depends on the wave's direction against the fixed look, is the combination
+    s^2 M_xx + 2 s c M_xy + c^2 M_yy of three heading-0 fields (c, s: cos and sin of the
+    heading). The heading-0 wake is solved on a square grid, centred on the ship, that holds
+    the wake grid at every rotation, and read at R d by bicubic interpolation.
+
+    A new heading costs one interpolation of nine fields instead of a solve; the price is the
+    interpolation's error on the shortest waves the grid carries (``sim.wake.rotate``;
+    measured in ``python -m wakeml bench``'s wake table).
+
+    Args:
+        base: the solver of the heading-0 wakes.
+        cache_size: heading-0 wakes kept, one per (hull, speed, grid).
+    """
+
+    def __init__(self, base: WakeSolver, cache_size: int = 64):
+        self.base = base
+        self._ship_frame: LruCache[dict[str, Tensor]] = LruCache(cache_size)
+
+    @staticmethod
+    def ship_grid(grid: WakeGrid) -> WakeGrid:
+        """The square grid, centred on the ship, that holds ``grid`` turned to any heading (with
+        two cells more each side for the bicubic kernel)."""
+        half_diagonal = math.hypot(0.5 * grid.rows, 0.5 * grid.size)
+        size = 2 * (math.ceil(half_diagonal) + 4)
+        return WakeGrid(size, grid.spacing, grid.dtype, grid.device, 0)
+
+    def heading_zero(
+        self, hull: Hull, speed: float, grid: WakeGrid, relaxation_rate: float
+    ) -> dict[str, Tensor]:
+        """The ``SHIP_FRAME_FIELDS`` at heading 0 on ``ship_grid(grid)``, cached."""
+        ship_grid = self.ship_grid(grid)
+        base = self.base
+        if isinstance(base, FFTWakeSolver):
+            # A periodic domain at least as wide as the scene's own solve would have: the same
+            # damping, and what wraps around stays as far.
+            base = dataclasses.replace(base, pad=max(2, math.ceil(base.pad * grid.size / ship_grid.size)))
+        return self._ship_frame.get(
+            (hull, speed, ship_grid, relaxation_rate),
+            lambda: base.solve(hull, speed, 0.0, ship_grid, relaxation_rate, SHIP_FRAME_FIELDS),
+        )
+
+    def solve(
+        self,
+        hull: Hull,
+        speed: float,
+        heading_deg: float,
+        grid: WakeGrid,
+        relaxation_rate: float,
+        fields: tuple[str, ...] = WAKE_FIELDS,
+    ) -> dict[str, Tensor]:
+        if fields != WAKE_FIELDS:
+            raise ValueError("a rotated wake gives the WAKE_FIELDS only")
+        zero = self.heading_zero(hull, speed, grid, relaxation_rate)
+        ship_grid = self.ship_grid(grid)
+        heading = math.radians(heading_deg)
+        c, s = math.cos(heading), math.sin(heading)
+        dx, dy = scene_offsets(grid, torch.float64)
+        # ship_frame(d, heading) = ship_frame(R d, 0) with R d = (x c + y s, -x s + y c).
+        x0, y0 = dx * c + dy * s, -dx * s + dy * c
+        scale = 2.0 / (ship_grid.spacing * (ship_grid.size - 1))
+        centre = 0.5 * ship_grid.size / (ship_grid.size - 1) * 2.0 - 1.0  # the ship's normalised index
+        sample_at = torch.stack([y0 * scale + centre, x0 * scale + centre], dim=-1)  # (width, height)
+        stacked = torch.stack([zero[name] for name in SHIP_FRAME_FIELDS])[None]
+        read = torch.nn.functional.grid_sample(
+            stacked,
+            sample_at[None].to(stacked.dtype),
+            mode="bicubic",
+            padding_mode="zeros",
+            align_corners=True,
+        )[0]
+        at = dict(zip(SHIP_FRAME_FIELDS, read, strict=True))
+        # Vectors at R d turn back by R^T: v_scene = (c v_x - s v_y, s v_x + c v_y).
+        return {
+            "elevation": at["elevation"].contiguous(),
+            "slope_x": c * at["slope_x"] - s * at["slope_y"],
+            "slope_y": s * at["slope_x"] + c * at["slope_y"],
+            "hydrodynamic": s * s * at["hydrodynamic_xx"]
+            + 2.0 * s * c * at["hydrodynamic_xy"]
+            + c * c * at["hydrodynamic"],
+            "vertical_velocity": at["vertical_velocity"].contiguous(),
+            "range_velocity": s * at["azimuth_velocity"] + c * at["range_velocity"],
+        }
 
 
 WakeSolverName = Literal["fft", "integral"]
 
 
 def solver_of(name: str, settings: WakeConfig) -> WakeSolver:
-    """The wake solver ``name`` (``fft`` or ``integral``) with its ``sim.wake`` settings."""
+    """The wake solver ``name`` (``fft`` or ``integral``) with its ``sim.wake`` settings, rotating
+    heading-0 wakes when ``sim.wake.rotate`` says so (by default for ``fft``)."""
+    base: WakeSolver
     if name == "fft":
-        return FFTWakeSolver(
+        base = FFTWakeSolver(
             pad=settings.fft_pad,
             damping_bins=settings.fft_damping_bins,
             compensate_damping=settings.fft_compensate_damping,
         )
-    return IntegralWakeSolver(oversampling=settings.integral_oversampling, damping=settings.integral_damping)
+    else:
+        base = IntegralWakeSolver(
+            oversampling=settings.integral_oversampling, damping=settings.integral_damping
+        )
+    rotate = settings.rotate if settings.rotate is not None else name == "fft"
+    return RotatedWakeSolver(base, settings.ship_frame_cache_size) if rotate else base
