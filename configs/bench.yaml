@@ -5,10 +5,15 @@ defaults:
   - sim: sar
   - _self_
 
+# sections: which to run, in this order: simulator (the default, a few minutes) | gmf | wake_visibility |
+# fidelity | stability | training | preset_accuracy; all: every one (hours). Each says before it starts how
+# long its last run took (durations.csv in out_dir).
+sections: [simulator]
 presets: [fast, standard, reference]   # simulator.md, wake.csv, data.csv; []: skip that section
 repeats: 15
 threads: 1
 wakes: true         # also time the wake solvers and a scene with a cached wake
+compiled: true      # also time each preset with sim.compile=true
 denoisers: [median, lee, frost, bm3d]   # the denoise stage of each installed one
 out_dir: benchmarks/results
 data_bench:          # streamed data against AlexNet training speed (steps: 0 skips it)
@@ -17,35 +22,31 @@ data_bench:          # streamed data against AlexNet training speed (steps: 0 sk
   steps: 4
   workers: [0, 1, 2]
   threads: null      # training threads; null: torch's choice
-training_bench:      # training images/s per experiment, streamed and in memory (training.md)
+  compile: true      # stream with sim.compile=true
+training_bench:      # section training: training images/s per experiment, streamed and in memory (training.md)
   experiments: [smoke, paper_cpu]
   steps: 6
   workers: [0, 1]
   threads: null
 stability:           # every corner of the ranges in float32 and float64 (stability.md)
-  enabled: true
   fidelity: fast
 gmf:                 # the open sea's NRCS against empirical GMFs (gmf.md, .csv, .png)
-  enabled: true
   fidelity: standard
   winds: [3.0, 5.0, 7.0, 10.0, 15.0]
   directions: [0.0, 45.0, 90.0, 135.0, 180.0]   # look relative to the wind [deg]: 0 upwind, 90 crosswind
   incidences: [20.0, 25.0, 30.0, 35.0, 40.0, 45.0]
   seeds: 2
 wake_visibility:     # the wake's signal-to-clutter ratio in image, noisy, denoised (wake_visibility.md)
-  enabled: true
   fidelity: fast
   scenes_per_ship: 12   # drawn from the seed's grid: 120 scenes
   near_m: 40.0          # the stretch of the wedge astern that is measured [m]
   far_m: 440.0
   seed: 0
 fidelity:            # cost against error per preset and wake solver, the same seas (fidelity.md, .png)
-  enabled: true
   repeats: 5
   threads: [1, null]  # null: all of torch's threads
   gpu: true           # also time each configuration on the CUDA device, when there is one
 preset_accuracy:     # the accuracy each preset's data gives a small network (preset_accuracy.md, .png)
-  enabled: true
   sim: {scene_size_m: 480.0, output_size: 64}   # over sim: a 480 m scene imaged at 64 px
   ships: [cargo_i, cargo_ii, tanker_i, tanker_ii, passenger_i, passenger_ii, hsc_i, hsc_ii, fishing_i, fishing_ii]
   speed_indices: [1, 4]          # into each ship's six Table 1 speeds

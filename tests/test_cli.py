@@ -100,23 +100,23 @@ def test_simulate_a_ship_writes_its_wake(tmp_path):
 
 
 def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
-    # Every section, on the smallest settings: the fast preset, one repeat, one data step.
+    # The quick simulator section and the training one, on the smallest settings: the fast preset,
+    # one repeat, one data step. tests/bench runs the others (stability, GMF, visibility, fidelity,
+    # accuracy per preset) on their own.
     overrides = [
+        "sections=[simulator,training]",
         "presets=[fast]",
         "repeats=1",
+        "compiled=false",  # tests/simulator/test_kernels.py compiles
         "denoisers=[median]",
         "data_bench.fidelity=fast",
         "data_bench.batch_size=2",
         "data_bench.steps=1",
         "data_bench.workers=[0]",
+        "data_bench.compile=false",
         "training_bench.experiments=[smoke]",
         "training_bench.steps=1",
         "training_bench.workers=[0]",
-        "stability.enabled=false",  # tests/bench/test_stability.py runs the corners
-        "gmf.enabled=false",
-        "wake_visibility.enabled=false",  # tests/bench/test_gmf.py the GMF comparison
-        "fidelity.enabled=false",  # and tests/bench/test_fidelity.py the cost against error
-        "preset_accuracy.enabled=false",  # and tests/bench/test_accuracy.py the accuracy per preset
     ]
     assert main(["bench", *overrides, f"out_dir={tmp_path}"]) == 0
     training = (tmp_path / "training.md").read_text()
@@ -129,7 +129,15 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
     assert (tmp_path / "simulator.csv").read_text().startswith("preset,")
     assert (tmp_path / "wake.csv").read_text().startswith("preset,solver,")
     assert (tmp_path / "data.csv").read_text().startswith("pipeline,")
-    assert "Machine:" in capsys.readouterr().out
+    assert "compiled_scene_ms" in text and "new_heading_ms" in text and "batch_8_ms_per_scene" in text
+    printed = capsys.readouterr()
+    assert "Machine:" in printed.out
+    assert "bench: simulator: no earlier run recorded" in printed.out
+    durations = (tmp_path / "durations.csv").read_text().splitlines()
+    assert durations[0] == "section,seconds,machine,finished" and len(durations) == 3
+    # The next run says how long the last one took.
+    assert main(["bench", *overrides, "sections=[training]", f"out_dir={tmp_path}"]) == 0
+    assert "bench: training: about" in capsys.readouterr().out
 
 
 def test_every_verb_is_a_command_module_with_run():

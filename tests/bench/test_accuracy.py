@@ -26,7 +26,7 @@ def test_the_protocol_rejects_bad_settings_by_name():
     with pytest.raises(ParameterError, match=r"preset_accuracy\.configurations: \['fast', 'ffx'\]"):
         Protocol(configurations=(("fast", "ffx"),))
     with pytest.raises(ParameterError, match=r"unknown key\(s\) \['preset_accuracy\.epoch'\]"):
-        PresetAccuracySettings.from_mapping({"enabled": True, "epoch": 3})
+        PresetAccuracySettings.from_mapping({"sim": {}, "epoch": 3})
 
 
 def test_train_and_test_share_wakes_never_a_sea():
@@ -76,15 +76,7 @@ def test_the_protocol_network_learns_a_separable_task():
 @pytest.mark.slow
 def test_bench_writes_the_preset_accuracy_table_and_plot(tmp_path):
     overrides = [
-        "presets=[]",
-        "wakes=false",
-        "denoisers=[]",
-        "data_bench.steps=0",
-        "training_bench.steps=0",
-        "stability.enabled=false",
-        "gmf.enabled=false",
-        "wake_visibility.enabled=false",
-        "fidelity.enabled=false",
+        "sections=[preset_accuracy]",
         "preset_accuracy.sim={scene_size_m: 240.0, output_size: 32}",
         "preset_accuracy.ships=[cargo_ii,hsc_ii]",
         "preset_accuracy.speed_indices=[3]",

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from wakeml.bench.settings import BenchSettings, DataBenchSettings, FidelitySettings, Protocol
+from wakeml.bench.settings import SECTIONS, BenchSettings, DataBenchSettings, FidelitySettings, Protocol
 from wakeml.config import compose_config, to_container
 from wakeml.errors import ParameterError
 from wakeml.scene import Scene
@@ -27,10 +27,12 @@ def test_the_defaults_are_bench_yaml_s():
 
 def test_overrides_arrive_typed():
     settings = _settings(
-        "presets=[fast]", "data_bench.workers=[0]", "fidelity.threads=[2,null]", "stability.enabled=false"
+        "presets=[fast]", "data_bench.workers=[0]", "fidelity.threads=[2,null]", "sections=[stability,gmf]"
     )
     assert settings.presets == ("fast",) and settings.data_bench.workers == (0,)
-    assert settings.fidelity.threads == (2, None) and not settings.stability.enabled
+    assert settings.fidelity.threads == (2, None) and settings.sections == ("gmf", "stability")
+    assert _settings().sections == ("simulator",)
+    assert _settings("sections=all").sections == SECTIONS
     pairs = _settings("preset_accuracy.configurations=[[fast,fft]]").preset_accuracy.protocol.configurations
     assert pairs == (("fast", "fft"),)
 
@@ -39,6 +41,11 @@ def test_overrides_arrive_typed():
     ("override", "message"),
     [
         ("repeats=0", r"^bench\.repeats = 0 is outside its valid range \[1, 100000\]$"),
+        (
+            "sections=[gmf,speed]",
+            r"^bench\.sections = 'speed' is not one of: simulator, gmf, .*preset_accuracy$",
+        ),
+        ("sections=everything", r"^bench\.sections = 'everything' is not one of: simulator, .*, all$"),
         ("threads=1.5", r"^bench\.threads = 1\.5 is not a whole number"),
         ("presets=[fastest]", r"^bench\.presets = 'fastest' is not one of: fast, standard, reference$"),
         ("wakes=sometimes", r"^bench\.wakes = 'sometimes' is not one of: true, false$"),

@@ -24,7 +24,7 @@ from wakeml.errors import ParameterError
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
 from wakeml.simulator import SarSimulator, SimConfig
-from wakeml.simulator.wake import IntegralWakeSolver, scene_offsets, ship_frame
+from wakeml.simulator.wake import IntegralWakeSolver, RotatedWakeSolver, scene_offsets, ship_frame
 
 Rows = list[dict[str, Any]]
 
@@ -50,34 +50,56 @@ def fft_floor_seconds(simulator: SarSimulator, repeats: int) -> float:
     return median_seconds(work, repeats)
 
 
-def bench_preset(preset: str, sim: dict[str, Any], scene: Scene, repeats: int) -> dict[str, Any]:
-    """Cost of one scene (every layer, all three variants) for ``preset``, and what dominates."""
-    settings = {**sim, "fidelity": preset, "grid_size": None, "precision": None}
+BATCH = 8
+"""Scenes per call of the batched cost."""
+
+
+def bench_preset(
+    preset: str, sim: dict[str, Any], scene: Scene, repeats: int, compiled: bool = True
+) -> dict[str, Any]:
+    """Cost of one scene (every layer, all three variants) for ``preset``, eager and (``compiled``)
+    fused by ``sim.compile`` side by side, a batch's cost per scene, and where the time goes."""
+    settings = {**sim, "fidelity": preset, "grid_size": None, "precision": None, "compile": False}
     config = SimConfig.from_mapping(settings)
     simulator = SarSimulator(config)
     seeds = iter(range(10**9))
     stage_times: dict[str, list[float]] = {}
 
-    def one_scene() -> None:
+    def one_scene(simulator: SarSimulator = simulator, record: bool = True) -> None:
         simulator.simulate(dataclasses.replace(scene, seed=next(seeds)))
         for stage, seconds in simulator.timings.items():
-            stage_times.setdefault(stage, []).append(seconds)
+            if record:
+                stage_times.setdefault(stage, []).append(seconds)
 
     warm = median_seconds(one_scene, repeats)
+    batch = median_seconds(
+        lambda: simulator.simulate([dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]),
+        max(2, repeats // 4),
+    )
     cold_simulator = SarSimulator({**settings, "cache_size": 0})
     cold = median_seconds(
         lambda: cold_simulator.simulate(dataclasses.replace(scene, seed=1)), max(3, repeats // 3)
     )
     floor = fft_floor_seconds(simulator, repeats)
+    if compiled:
+        fused_simulator = SarSimulator({**settings, "compile": True})
+        first_call = once_seconds(lambda: one_scene(fused_simulator, record=False))
+        fused = median_seconds(lambda: one_scene(fused_simulator, record=False), repeats)
+    else:
+        first_call = fused = math.nan
     stages = {s: statistics.median(v) for s, v in stage_times.items()}
     return {
         "preset": preset,
         "grid": f"{config.resolved_grid_size}^2 @ {config.grid_spacing_m:.3f} m",
         "precision": str(config.dtype).replace("torch.", ""),
         "scene_ms": warm * 1e3,
+        "compiled_scene_ms": fused * 1e3,
+        "compile_first_call_s": first_call,
+        f"batch_{BATCH}_ms_per_scene": batch / BATCH * 1e3,
         "scene_uncached_ms": cold * 1e3,
         "fft_floor_ms": floor * 1e3,
         "ratio_to_fft": warm / floor,
+        "compiled_ratio_to_fft": fused / floor,
         **{f"{s}_ms": t * 1e3 for s, t in stages.items()},
     }
 
@@ -94,21 +116,28 @@ def far_field_error(candidate: Tensor, exact: Tensor, simulator: SarSimulator, h
 def bench_wake(
     preset: str, solver: str, sim: dict[str, Any], scene: Scene, repeats: int, **wake: Any
 ) -> dict[str, Any]:
-    """Cost of one wake with ``solver`` on ``preset``'s grid, its distance from the undamped
-    integral, and the cost of a full scene with that wake cached against the same scene with no ship."""
+    """One wake with ``solver`` on ``preset``'s grid: its cost cold and at a heading not seen before,
+    its distance from the undamped integral, and full scenes with a cached wake and with a wake of
+    a new heading, against the same scene with no ship."""
     settings = {**sim, "fidelity": preset, "grid_size": None, "precision": None}
     settings["wake"] = {**dict(sim.get("wake") or {}), "solver": solver, **wake}
     simulator = SarSimulator(settings)
     ship_scene = dataclasses.replace(scene, **FIGURE_ONE_SHIP)
-    hull_args = (simulator.hull(ship_scene), ship_scene.ship_speed, ship_scene.heading)
+    hull, speed = simulator.hull(ship_scene), ship_scene.ship_speed
     relax = simulator.config.radar.relaxation_rate
+    headings = iter(ship_scene.heading + 0.37 * (i + 1) for i in range(10**6))
+    rotated = isinstance(simulator.wake_solver, RotatedWakeSolver)
 
-    def one_wake() -> dict[str, Tensor]:
-        return simulator.wake_solver.solve(*hull_args, simulator.wake_grid, relax)
+    def one_wake(heading: float = ship_scene.heading) -> dict[str, Tensor]:
+        return simulator.wake_solver.solve(hull, speed, heading, simulator.wake_grid, relax)
 
-    wake_s = median_seconds(one_wake, max(1, repeats // 5)) if solver == "fft" else once_seconds(one_wake)
+    wake_s = once_seconds(one_wake)  # for a rotated wake: the heading-0 solve and one rotation
+    fast_solver = solver == "fft" or rotated
+    new_heading_s = (
+        median_seconds(lambda: one_wake(next(headings)), max(1, repeats // 5)) if fast_solver else wake_s
+    )
     exact_solver = IntegralWakeSolver(oversampling=simulator.config.wake.integral_oversampling)
-    exact = exact_solver.solve(*hull_args, simulator.wake_grid, relax)["elevation"]
+    exact = exact_solver.solve(hull, speed, ship_scene.heading, simulator.wake_grid, relax)["elevation"]
     error = far_field_error(one_wake()["elevation"], exact, simulator, ship_scene.heading)
     seeds = iter(range(10**9))
     simulator.simulate(ship_scene)  # the wake is cached from here on
@@ -118,27 +147,40 @@ def bench_wake(
     without = median_seconds(
         lambda: simulator.simulate(dataclasses.replace(scene, seed=next(seeds))), repeats
     )
+    new_wake = (
+        median_seconds(
+            lambda: simulator.simulate(
+                dataclasses.replace(ship_scene, seed=next(seeds), heading=next(headings) % 360.0)
+            ),
+            max(1, repeats // 3),
+        )
+        if fast_solver
+        else without + wake_s
+    )
     label = solver + (f" (pad {simulator.config.wake.fft_pad})" if solver == "fft" else "")
     return {
         "preset": preset,
-        "solver": label,
+        "solver": label + (", rotated" if rotated else ""),
         "wake_ms": wake_s * 1e3,
+        "new_heading_ms": new_heading_s * 1e3,
         "far_field_error": error,
         "scene_with_cached_wake_ms": with_wake * 1e3,
+        "scene_with_new_heading_ms": new_wake * 1e3,
         "scene_without_ship_ms": without * 1e3,
-        "ratio": with_wake / without,
+        "new_to_cached": new_wake / with_wake,
     }
 
 
 def bench_wakes(presets: Sequence[str], sim: dict[str, Any], scene: Scene, repeats: int) -> Rows:
-    """``bench_wake`` for each preset's own solver, and on the standard grid (when it is among ``presets``)
-    the FFT solver with twice the padding and the integral solver."""
+    """``bench_wake`` for each preset's own solver, and on the standard grid (when it is among
+    ``presets``) the FFT solver solved per heading, with twice the padding, and the integral solver."""
     rows = []
     for preset in presets:
         solver = SimConfig.from_mapping({**sim, "fidelity": preset}).wake_solver
         rows.append(bench_wake(preset, solver, sim, scene, repeats))
     if "standard" in presets:
-        rows.append(bench_wake("standard", "fft", sim, scene, repeats, fft_pad=8))
+        rows.append(bench_wake("standard", "fft", sim, scene, repeats, rotate=False))
+        rows.append(bench_wake("standard", "fft", sim, scene, repeats, rotate=False, fft_pad=8))
         rows.append(bench_wake("standard", "integral", sim, scene, repeats))
     return rows
 
@@ -195,8 +237,12 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
     lines += [
         "",
         "scene_ms: one scene, every layer and all three variants, median over repeats, spectra cached "
-        "(they depend on wind and incidence, not on the seed); scene_uncached_ms: the same with no cache; "
-        "fft_floor_ms: the bare torch FFTs of that scene; *_ms per stage: where the time goes.",
+        "(they depend on wind and incidence, not on the seed), every stage eager; compiled_scene_ms: the "
+        "same with sim.compile=true (the per-pixel work fused by torch.compile), once compile_first_call_s "
+        f"(compilation included, from the on-disk cache if an earlier process filled it) is paid; "
+        f"batch_{BATCH}_ms_per_scene: {BATCH} scenes in one call, per scene (eager); scene_uncached_ms: one "
+        "scene with no cache; fft_floor_ms: the bare torch FFTs of that scene; *_ms per stage: where the "
+        "eager time goes.",
     ]
     if wakes:
         lines += [
@@ -207,9 +253,12 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
         ]
         lines += [
             "",
-            "wake_ms: one wake, computed cold; far_field_error: relative RMS distance of its elevation from the "
-            "undamped far-field integral on the same grid, 200-460 m behind the ship inside the wedge; "
-            "scene_with_cached_wake_ms against scene_without_ship_ms: a full scene once the wake is cached.",
+            "wake_ms: one wake, computed cold (rotated: the heading-0 solve, once per ship and speed, and one "
+            "rotation); new_heading_ms: the wake of a heading not seen before (rotated: the heading-0 wake "
+            "cached); far_field_error: relative RMS distance of its elevation from the undamped far-field "
+            "integral on the same grid, 200-460 m behind the ship inside the wedge; scene_with_cached_wake_ms, "
+            "scene_with_new_heading_ms and scene_without_ship_ms: full scenes (eager) with the wake cached, with "
+            "a new heading each time, and with no ship; new_to_cached: the ratio of the first two.",
         ]
     if denoisers:
         lines += ["", "Denoisers (standard preset, one 227 x 227 scene):", "", *rows_markdown(denoisers)]
@@ -221,7 +270,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
     if data:
         lines += [
             "",
-            "Data against training (AlexNet, 1 channel, SGD, streamed denoised scenes):",
+            "Data against training (AlexNet, 1 channel, SGD, streamed denoised scenes, sim.compile as "
+            "data_bench.compile):",
             "",
             *rows_markdown(data),
         ]

@@ -24,6 +24,20 @@ IMAGE_LAYERS = ("image", "noisy", "denoised")
 
 WAKE_SOLVERS = ("fft", "integral")
 
+SECTIONS: tuple[str, ...] = (
+    "simulator",
+    "gmf",
+    "wake_visibility",
+    "fidelity",
+    "stability",
+    "training",
+    "preset_accuracy",
+)
+"""The bench's sections, in the order they run; ``sections=all`` selects every one."""
+
+QUICK_SECTIONS: tuple[str, ...] = ("simulator",)
+"""The default: the simulator's cost per preset, its wakes, denoisers and data pipeline (minutes)."""
+
 MAX_THREADS = 1024
 MAX_WORKERS = 64
 
@@ -51,6 +65,7 @@ class DataBenchSettings:
         steps: training steps timed per pipeline (0 skips the section).
         workers: DataLoader worker counts timed.
         threads: torch threads the main process trains on (None: all).
+        compile: stream with ``sim.compile=true``, as a long run would.
     """
 
     fidelity: str = "standard"
@@ -58,6 +73,7 @@ class DataBenchSettings:
     steps: int = 4
     workers: tuple[int, ...] = (0, 1, 2)
     threads: int | None = None
+    compile: bool = True
 
     def __post_init__(self) -> None:
         check_choice("data_bench.fidelity", self.fidelity, list(FIDELITY_PRESETS))
@@ -66,6 +82,7 @@ class DataBenchSettings:
         for count in self.workers:
             whole_number("data_bench.workers", count, 0, MAX_WORKERS)
         threads("data_bench.threads", self.threads)
+        flag("data_bench.compile", self.compile)
 
 
 @dataclass(frozen=True)
@@ -104,15 +121,12 @@ class StabilitySettings:
     """``stability``: every corner of the parameter ranges in float32 against float64.
 
     Attributes:
-        enabled: run the section.
         fidelity: the preset the corners are simulated at.
     """
 
-    enabled: bool = True
     fidelity: str = "fast"
 
     def __post_init__(self) -> None:
-        flag("stability.enabled", self.enabled)
         check_choice("stability.fidelity", self.fidelity, list(FIDELITY_PRESETS))
 
 
@@ -121,7 +135,6 @@ class GmfSettings:
     """``gmf``: the open sea's simulated NRCS against empirical GMFs (``wakeml.bench.gmf``).
 
     Attributes:
-        enabled: run the section.
         fidelity: the preset the scenes are simulated at.
         winds: U10 [m/s].
         directions: looks relative to the wind, phi [deg] (0: upwind, 90: crosswind, 180: downwind).
@@ -129,7 +142,6 @@ class GmfSettings:
         seeds: seas per point.
     """
 
-    enabled: bool = True
     fidelity: str = "standard"
     winds: tuple[float, ...] = (3.0, 5.0, 7.0, 10.0, 15.0)
     directions: tuple[float, ...] = (0.0, 45.0, 90.0, 135.0, 180.0)
@@ -137,7 +149,6 @@ class GmfSettings:
     seeds: int = 2
 
     def __post_init__(self) -> None:
-        flag("gmf.enabled", self.enabled)
         check_choice("gmf.fidelity", self.fidelity, list(FIDELITY_PRESETS))
         low, high, unit = SCENE_RANGES["wind_speed"]
         for wind in self.winds:
@@ -155,14 +166,12 @@ class VisibilitySettings:
     """``wake_visibility``: the wake's signal-to-clutter ratio per input (``wakeml.bench.visibility``).
 
     Attributes:
-        enabled: run the section.
         fidelity: the preset the scenes are simulated at.
         scenes_per_ship: scenes drawn from the seed's grid per ship.
         near_m, far_m: the stretch of the wedge astern of the ship that is measured [m].
         seed: the draw of the scenes.
     """
 
-    enabled: bool = True
     fidelity: str = "fast"
     scenes_per_ship: int = 12
     near_m: float = 40.0
@@ -170,7 +179,6 @@ class VisibilitySettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        flag("wake_visibility.enabled", self.enabled)
         check_choice("wake_visibility.fidelity", self.fidelity, list(FIDELITY_PRESETS))
         whole_number("wake_visibility.scenes_per_ship", self.scenes_per_ship, 1, 4608)
         check_range("wake_visibility.near_m", self.near_m, 0.0, 5000.0, "m")
@@ -183,19 +191,16 @@ class FidelitySettings:
     """``fidelity``: cost against error per preset and wake solver, on the same seas.
 
     Attributes:
-        enabled: run the section.
         repeats: timed repeats per cost (the median is kept).
         threads: CPU thread counts timed (None: all of torch's).
         gpu: also time each configuration on the CUDA device, when there is one.
     """
 
-    enabled: bool = True
     repeats: int = 5
     threads: tuple[int | None, ...] = (1, None)
     gpu: bool = True
 
     def __post_init__(self) -> None:
-        flag("fidelity.enabled", self.enabled)
         whole_number("fidelity.repeats", self.repeats, 1, 1000)
         if not self.threads:
             raise ParameterError("fidelity.threads = [] must name one or more thread counts (null: all)")
@@ -302,24 +307,19 @@ class PresetAccuracySettings:
     """``preset_accuracy``: the accuracy each preset's data gives a small network.
 
     Attributes:
-        enabled: run the section.
         sim: ``sim`` keys this section sets over the bench's (e.g. a smaller scene).
         protocol: the training protocol, from the section's other keys.
     """
 
-    enabled: bool = True
     sim: dict[str, Any] = field(default_factory=dict)
     protocol: Protocol = field(default_factory=Protocol)
 
-    def __post_init__(self) -> None:
-        flag("preset_accuracy.enabled", self.enabled)
-
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any] | None) -> "PresetAccuracySettings":
-        """From the ``preset_accuracy`` section: ``enabled``, ``sim`` and the protocol's keys, side by side."""
+        """From the ``preset_accuracy`` section: ``sim`` and the protocol's keys, side by side."""
         values = dict(values or {})
-        reject_unknown("preset_accuracy", values, field_names(Protocol) | {"enabled", "sim"})
-        own = {key: values.pop(key) for key in ("enabled", "sim") if key in values}
+        reject_unknown("preset_accuracy", values, field_names(Protocol) | {"sim"})
+        own = {key: values.pop(key) for key in ("sim",) if key in values}
         if "sim" in own:
             own["sim"] = dict(own["sim"] or {})
         return cls(**own, protocol=_section(Protocol, "preset_accuracy", values))
@@ -330,24 +330,28 @@ class BenchSettings:
     """Everything ``python -m wakeml bench`` measures and where it writes.
 
     Attributes:
+        sections: the sections run (``SECTIONS``, or ``all``); by default the quick ``simulator``.
         scene: the scene the simulator's cost is measured on (its ship is replaced for the wakes).
         sim: the ``sim`` keys every section starts from (checked as a SimConfig).
         presets: fidelity presets of the simulator section, ``simulator.md`` (none skips it).
         repeats: timed repeats per cost (the median is kept).
         threads: torch threads of the simulator, fidelity and stability sections.
         wakes: also time the wake solvers and a scene with a cached wake.
+        compiled: also time each preset with ``sim.compile=true`` (its first call compiles).
         denoisers: the denoise stage of each installed one (names not installed are skipped).
         out_dir: the folder of the tables and figures.
         data_bench, training_bench, stability, gmf, wake_visibility, fidelity, preset_accuracy: the
             other sections.
     """
 
+    sections: tuple[str, ...] = QUICK_SECTIONS
     scene: Scene = field(default_factory=Scene)
     sim: dict[str, Any] = field(default_factory=dict)
     presets: tuple[str, ...] = ("fast", "standard", "reference")
     repeats: int = 15
     threads: int = 1
     wakes: bool = True
+    compiled: bool = True
     denoisers: tuple[str, ...] = ("median", "lee", "frost", "bm3d")
     out_dir: Path = Path("benchmarks/results")
     data_bench: DataBenchSettings = field(default_factory=DataBenchSettings)
@@ -359,6 +363,12 @@ class BenchSettings:
     preset_accuracy: PresetAccuracySettings = field(default_factory=PresetAccuracySettings)
 
     def __post_init__(self) -> None:
+        sections = (self.sections,) if isinstance(self.sections, str) else tuple(self.sections)
+        if sections == ("all",):
+            sections = SECTIONS
+        for name in sections:
+            check_choice("bench.sections", name, [*SECTIONS, "all"] if len(sections) == 1 else list(SECTIONS))
+        object.__setattr__(self, "sections", tuple(s for s in SECTIONS if s in sections))
         SimConfig.from_mapping(self.sim)
         SimConfig.from_mapping(self.preset_accuracy_sim)
         for preset in self.presets:
@@ -366,6 +376,7 @@ class BenchSettings:
         whole_number("bench.repeats", self.repeats, 1, 100_000)
         whole_number("bench.threads", self.threads, 1, MAX_THREADS)
         flag("bench.wakes", self.wakes)
+        flag("bench.compiled", self.compiled)
         object.__setattr__(self, "out_dir", Path(self.out_dir))
 
     @property

@@ -55,7 +55,10 @@ def bench_data(settings: DataBenchSettings, sim: dict[str, Any]) -> list[dict[st
         sim: simulator settings; the section's fidelity preset replaces theirs.
     """
     stream = SceneStream(
-        StreamSampling(), "denoised", settings.batch_size, {**sim, "fidelity": settings.fidelity}
+        StreamSampling(),
+        "denoised",
+        settings.batch_size,
+        {**sim, "fidelity": settings.fidelity, "compile": settings.compile},
     )
     torch.manual_seed(0)
     model = alexnet_one_channel()
