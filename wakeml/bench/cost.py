@@ -71,10 +71,13 @@ def bench_preset(
             if record:
                 stage_times.setdefault(stage, []).append(seconds)
 
+    # A reference scene costs ten of the others: fewer repeats keep the quick bench quick.
+    heavy = config.resolved_grid_size > 512
+    repeats = max(3, repeats // 5) if heavy else repeats
     warm = median_seconds(one_scene, repeats)
     batch = median_seconds(
         lambda: simulator.simulate([dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]),
-        max(2, repeats // 4),
+        1 if heavy else max(2, repeats // 4),
     )
     cold_simulator = SarSimulator({**settings, "cache_size": 0})
     cold = median_seconds(
@@ -132,13 +135,18 @@ def bench_wake(
         return simulator.wake_solver.solve(hull, speed, heading, simulator.wake_grid, relax)
 
     wake_s = once_seconds(one_wake)  # for a rotated wake: the heading-0 solve and one rotation
-    fast_solver = solver == "fft" or rotated
+    # A direct solve costs the same at any heading: its new-heading cost is its cold cost.
     new_heading_s = (
-        median_seconds(lambda: one_wake(next(headings)), max(1, repeats // 5)) if fast_solver else wake_s
+        median_seconds(lambda: one_wake(next(headings)), max(1, repeats // 5)) if rotated else wake_s
     )
-    exact_solver = IntegralWakeSolver(oversampling=simulator.config.wake.integral_oversampling)
-    exact = exact_solver.solve(hull, speed, ship_scene.heading, simulator.wake_grid, relax)["elevation"]
-    error = far_field_error(one_wake()["elevation"], exact, simulator, ship_scene.heading)
+    if solver == "integral" and not rotated:
+        error = 0.0  # it is the yardstick itself
+    else:
+        exact_solver = IntegralWakeSolver(oversampling=simulator.config.wake.integral_oversampling)
+        exact = exact_solver.solve(hull, speed, ship_scene.heading, simulator.wake_grid, relax)["elevation"]
+        error = far_field_error(one_wake()["elevation"], exact, simulator, ship_scene.heading)
+    if simulator.config.resolved_grid_size > 512:
+        repeats = max(3, repeats // 5)
     seeds = iter(range(10**9))
     simulator.simulate(ship_scene)  # the wake is cached from here on
     with_wake = median_seconds(
@@ -154,7 +162,7 @@ def bench_wake(
             ),
             max(1, repeats // 3),
         )
-        if fast_solver
+        if rotated
         else without + wake_s
     )
     label = solver + (f" (pad {simulator.config.wake.fft_pad})" if solver == "fft" else "")
@@ -258,7 +266,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
             "cached); far_field_error: relative RMS distance of its elevation from the undamped far-field "
             "integral on the same grid, 200-460 m behind the ship inside the wedge; scene_with_cached_wake_ms, "
             "scene_with_new_heading_ms and scene_without_ship_ms: full scenes (eager) with the wake cached, with "
-            "a new heading each time, and with no ship; new_to_cached: the ratio of the first two.",
+            "a new heading each time (a direct solver: its scene without a ship plus one solve), and with no "
+            "ship; new_to_cached: the ratio of the first two.",
         ]
     if denoisers:
         lines += ["", "Denoisers (standard preset, one 227 x 227 scene):", "", *rows_markdown(denoisers)]

@@ -91,6 +91,12 @@ def _median_network(count: int) -> tuple[int, int, tuple[tuple[int, int], ...]]:
     return below, wires, tuple(reversed(kept))
 
 
+@torch.compiler.disable
+def _median_network_outside_compilation(count: int) -> tuple[int, int, tuple[tuple[int, int], ...]]:
+    # Under torch.compile (sim.compile) the cache is looked up eagerly, not traced through.
+    return _median_network(count)
+
+
 def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect") -> Tensor:
     """size x size median (D0); equals ``scipy.ndimage.median_filter(size=size, mode=mode)``.
 
@@ -103,7 +109,7 @@ def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect") ->
     planes: list[Tensor | float] = [
         padded[..., i : i + height, j : j + width] for i in range(size) for j in range(size)
     ]
-    below, wires, network = _median_network(size * size)
+    below, wires, network = _median_network_outside_compilation(size * size)
     planes = [-math.inf] * below + planes + [math.inf] * (wires - below - size * size)
     for a, b in network:
         low, high = planes[a], planes[b]

@@ -12,9 +12,14 @@ Compiled and eager kernels compute the same expressions; they differ by float
 rounding only (fused multiply-adds, vectorised transcendentals), well inside the
 float32 tolerance of the stability tests. A machine without a working C++ compiler
 falls back to the eager kernels with one warning.
+
+Inductor compiles in this process, not in its pool of compile workers: a DataLoader
+forks its workers from the training process, and a fork taken while that pool runs
+deadlocks the child (seen here with one worker); compiling serially costs seconds once.
 """
 
 import functools
+import logging
 import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
@@ -36,6 +41,7 @@ def fused(fn: F, enabled: bool) -> F:
     """
     if not enabled:
         return fn
+    _configure_inductor()
     compiled = torch.compile(fn, dynamic=None)
 
     @functools.wraps(fn)
@@ -55,3 +61,13 @@ def fused(fn: F, enabled: bool) -> F:
             return fn(*args, **kwargs)
 
     return run  # type: ignore[return-value]
+
+
+@functools.cache
+def _configure_inductor() -> None:
+    import torch._inductor.config as inductor_config
+
+    inductor_config.compile_threads = 1
+    # Inductor imports torch's C++-extension helper, which warns on every CPU-only machine
+    # that it found no CUDA runtime: true and irrelevant to CPU kernels.
+    logging.getLogger("torch.utils.cpp_extension").setLevel(logging.ERROR)
