@@ -10,7 +10,7 @@ defaults:
 # long its last run took (durations.csv in out_dir).
 sections: [simulator]
 presets: [fast, standard, reference]   # simulator.md, wake.csv, data.csv; []: skip that section
-repeats: 15
+repeats: 10
 threads: 1
 wakes: true         # also time the wake solvers and a scene with a cached wake
 compiled: true      # also time each preset with sim.compile=true

@@ -25,6 +25,9 @@ ALLOWED_PRIVATE = {
     # The only gamma sampler in torch that takes a Generator (per-scene reproducible speckle);
     # torch.distributions.Gamma draws from the global generator.
     "torch._standard_gamma",
+    # What torch.compile raises when its backend (the C++ compiler) fails: no public alias exists,
+    # and sim.compile falls back to the eager kernels on it.
+    "torch._dynamo",
 }
 """Private names of third-party packages read on purpose, each with its reason."""
 

@@ -3,6 +3,8 @@
 # validation every 108 iterations, SGDM with Table 2's optimum for I_d. Meant for a GPU.
 defaults:
   - override /data: synthwake
+sim:
+  compile: true      # a long run: seconds of compilation once, then the fused kernels
 name: denoised
 data:
   variant: denoised

@@ -3,6 +3,8 @@
 # validation every 108 iterations, SGDM with Table 2's optimum for I_n. Meant for a GPU.
 defaults:
   - override /data: synthwake
+sim:
+  compile: true      # a long run: seconds of compilation once, then the fused kernels
 name: noisy
 data:
   variant: noisy

@@ -9,6 +9,7 @@ defaults:
 name: paper_cpu_${data.variant}
 sim:
   fidelity: fast
+  compile: true      # an hour of streaming: seconds of compilation once pay for themselves
   scene_size_m: 480.0
   grid_size: 160
   output_size: 113

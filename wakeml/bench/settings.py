@@ -348,7 +348,7 @@ class BenchSettings:
     scene: Scene = field(default_factory=Scene)
     sim: dict[str, Any] = field(default_factory=dict)
     presets: tuple[str, ...] = ("fast", "standard", "reference")
-    repeats: int = 15
+    repeats: int = 10
     threads: int = 1
     wakes: bool = True
     compiled: bool = True
