@@ -209,3 +209,12 @@ def test_the_stream_settings_are_typed_and_take_the_data_ships():
 def test_bad_stream_settings_fail_by_their_full_key(data, message):
     with pytest.raises(ParameterError, match=message):
         DataConfig.from_mapping(data)
+
+
+def test_a_continuous_stream_solves_its_wakes_directly_unless_told_to_rotate():
+    grid_mode = SceneStream(StreamSampling(), "noise_free", 2, SMALL_SIM)
+    continuous = SceneStream(StreamSampling(mode="continuous"), "noise_free", 2, SMALL_SIM)
+    told = SceneStream(StreamSampling(mode="continuous"), "noise_free", 2, {**SMALL_SIM, "wake": {"rotate": True}})
+    assert grid_mode.sim.wake.rotate is None  # the fft solver rotates by default
+    assert continuous.sim.wake.rotate is False
+    assert told.sim.wake.rotate is True

@@ -4,6 +4,7 @@ Both yield whole batches (a (B, 1, H, W) image tensor and (B,) labels), simulate
 together in one call, so that a DataLoader runs them with ``batch_size=None``.
 """
 
+import dataclasses
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -34,6 +35,15 @@ def variant_layer(variant: str, key: str = "data.variant") -> str:
 def as_sim_config(sim: SimConfig | dict[str, Any] | None) -> SimConfig:
     """Simulator settings, parsed once: a SimConfig as it is, a mapping of ``sim.*`` keys checked."""
     return sim if isinstance(sim, SimConfig) else SimConfig.from_mapping(sim)
+
+
+def stream_sim_config(sim: SimConfig, sampling: "StreamSampling") -> SimConfig:
+    """The stream's simulator settings: ``sim``, except that a continuous stream leaves
+    ``sim.wake.rotate`` off unless it is set. There every wake has a speed of its own, so a
+    heading-0 solve (2.7x a direct one at ``standard``) would never be reused."""
+    if sampling.mode != "continuous" or sim.wake.rotate is not None:
+        return sim
+    return dataclasses.replace(sim, wake=dataclasses.replace(sim.wake, rotate=False))
 
 
 def simulate_batch(scenes: Sequence[Scene], variant: str, sim: SimConfig, device: str) -> torch.Tensor:
@@ -95,8 +105,11 @@ class StreamSampling:
         wind_speed, incidence: (low, high) for ``continuous`` [m/s, deg], within a scene's valid
             ranges (``wakeml.scene.SCENE_RANGES``).
         scenes_per_wake: consecutive samples that share one ship, speed and heading (each
-            with its own wind, incidence and seed). A wake costs far more than a scene
-            (0.1-0.5 s against 0.03-0.07 s on a CPU core), so sharing it amortises it.
+            with its own wind, incidence and seed). In ``grid`` mode a new heading costs
+            about one scene (``sim.wake.rotate``: each of the 60 ships and speeds is solved
+            once at heading 0, 1-2 s); in ``continuous`` mode every wake has its own speed and
+            is solved directly (0.1-0.8 s against 0.04-0.1 s a scene on a CPU core), which
+            sharing amortises.
     """
 
     mode: Literal["grid", "continuous"] = "grid"
@@ -188,7 +201,7 @@ class SceneStream(IterableDataset):
         if not 0 <= rank < world_size:
             raise ParameterError(f"rank {rank} is outside [0, {world_size})")
         self.sampling, self.variant, self.batch_size = sampling, variant, batch_size
-        self.sim = as_sim_config(sim)
+        self.sim = stream_sim_config(as_sim_config(sim), sampling)
         self.seed, self.start_batch, self.rank, self.world_size, self.device = (
             seed,
             start_batch,
