@@ -214,7 +214,9 @@ def test_bad_stream_settings_fail_by_their_full_key(data, message):
 def test_a_continuous_stream_solves_its_wakes_directly_unless_told_to_rotate():
     grid_mode = SceneStream(StreamSampling(), "noise_free", 2, SMALL_SIM)
     continuous = SceneStream(StreamSampling(mode="continuous"), "noise_free", 2, SMALL_SIM)
-    told = SceneStream(StreamSampling(mode="continuous"), "noise_free", 2, {**SMALL_SIM, "wake": {"rotate": True}})
+    told = SceneStream(
+        StreamSampling(mode="continuous"), "noise_free", 2, {**SMALL_SIM, "wake": {"rotate": True}}
+    )
     assert grid_mode.sim.wake.rotate is None  # the fft solver rotates by default
     assert continuous.sim.wake.rotate is False
     assert told.sim.wake.rotate is True
