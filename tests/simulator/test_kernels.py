@@ -5,26 +5,10 @@ import torch
 
 from tests.bench.test_stability import FLOAT32_TOLERANCE
 from tests.conftest import SMALL_SIM
-from wakeml import SarSimulator, Scene
+from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, one batch
+from wakeml import SarSimulator
+from wakeml.bench.metrics import relative_l2
 from wakeml.simulator import kernels
-
-SCENES = [
-    Scene(
-        ship="passenger_i",
-        ship_speed=8.0,
-        heading=45.0,
-        wind_speed=6.0,
-        wind_dir=30.0,
-        incidence=32.5,
-        seed=3,
-    ),
-    Scene(ship="none", wind_speed=10.0, wind_dir=200.0, incidence=20.0, seed=4),
-]
-
-
-def _distance(a: torch.Tensor, b: torch.Tensor) -> float:
-    a, b = a.double(), b.double()
-    return float((a - b).norm() / b.norm().clamp_min(1e-300))
 
 
 @pytest.mark.slow
@@ -35,7 +19,7 @@ def test_compiled_layers_equal_the_eager_ones_within_the_float32_tolerance(unres
     fused = SarSimulator({**settings, "compile": True}).simulate(SCENES)
     for name, reference in eager.items():
         assert fused[name].shape == reference.shape, name
-        assert _distance(fused[name], reference) < FLOAT32_TOLERANCE / 10, name
+        assert relative_l2(fused[name], reference) < FLOAT32_TOLERANCE / 10, name
 
 
 def test_a_failed_compilation_warns_once_and_runs_eagerly(monkeypatch):
