@@ -10,6 +10,7 @@ data:
   variant: denoised
   batch_size: 256
 model:
+  net: alexnet_seed  # the seed's own AlexNet (MATLAB's layer list)
   learning_rate: 2.5684e-3
   momentum: 0.93352
   weight_decay: 7.8834e-5

@@ -10,6 +10,7 @@ data:
   variant: noise_free
   batch_size: 256
 model:
+  net: alexnet_seed  # the seed's own AlexNet (MATLAB's layer list)
   learning_rate: 2.1245e-3
   momentum: 0.89919
   weight_decay: 5.4902e-4

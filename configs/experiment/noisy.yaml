@@ -10,6 +10,7 @@ data:
   variant: noisy
   batch_size: 256
 model:
+  net: alexnet_seed  # the seed's own AlexNet (MATLAB's layer list)
   learning_rate: 1.0122e-3
   momentum: 0.97300
   weight_decay: 2.0062e-10

@@ -1,5 +1,5 @@
 # AlexNet from scratch, SGD with momentum (seed §2.3); defaults: Table 2's optimum for I_d.
-net: alexnet               # the network (wakeml/models/networks.py): alexnet | compact
+net: alexnet               # the network (wakeml/models/networks.py): alexnet_seed | alexnet | compact
 learning_rate: 2.5684e-3
 momentum: 0.93352
 weight_decay: 7.8834e-5    # L2 regularisation

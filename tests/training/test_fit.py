@@ -46,6 +46,8 @@ def test_smoke_fit_from_the_cli_is_tracked_in_the_sqlite_store(tmp_path):
     )
     for metric in ("train/loss", "train/acc", "val/loss", "val/acc", "test/acc/denoised", "test/acc/noisy"):
         assert metric in run.data.metrics, metric
+    # The run's own variant (denoised) is also test/acc, the metric runs are sorted by.
+    assert run.data.metrics["test/acc"] == run.data.metrics["test/acc/denoised"]
     assert max(m.step for m in client.get_metric_history(run.info.run_id, "train/loss")) >= 15
     artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
     assert {
@@ -128,7 +130,7 @@ def test_every_experiment_runs_one_step(tmp_path, monkeypatch, experiment):
             "data=stream data.stream.incidence=[10.0,45.0]",
             "data.stream.incidence = 10.0 deg is outside its valid range",
         ),
-        ("model.net=resnet", "model.net = 'resnet' is not one of: alexnet, compact"),
+        ("model.net=resnet", "model.net = 'resnet' is not one of: alexnet_seed, alexnet, compact"),
         ("sim.fidelity=best", "sim.fidelity = 'best' is not one of"),
         ("experiment=huge", "Could not find 'experiment/huge'"),
     ],

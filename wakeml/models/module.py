@@ -16,7 +16,7 @@ class WakeClassifier(L.LightningModule):
     """Vessel classifier over SAR wake images.
 
     Args:
-        net: the network: a ``model.net`` name (``alexnet``, ``compact``; see
+        net: the network: a ``model.net`` name (``alexnet_seed``, ``alexnet``, ``compact``; see
             ``wakeml.models.networks.NETWORKS``), or a module taking (B, 1, H, W) images and giving
             (B, classes) logits. A checkpoint rebuilds a named network from its hyperparameters; one
             of a module given here loads only into a WakeClassifier given the same module.
@@ -27,6 +27,8 @@ class WakeClassifier(L.LightningModule):
         translate_px: random translation of training images, +- pixels (seed: 4).
         rotate_deg: random rotation of training images, +- degrees (seed: 5).
         test_variants: names of the test loaders, in order, for ``test/acc/<variant>``.
+        trained_variant: the variant the network trains on; its test accuracy is also logged
+            as ``test/acc``, the one metric every run has to be sorted by.
         image_size: side of the input images [px] (the simulator's ``sim.output_size``), which
             turns ``translate_px`` into the fraction the augmentation takes.
         standardize: scale each image to zero mean and unit variance before the network.
@@ -45,6 +47,7 @@ class WakeClassifier(L.LightningModule):
         translate_px: float = 4.0,
         rotate_deg: float = 5.0,
         test_variants: tuple[str, ...] = ("denoised",),
+        trained_variant: str | None = None,
         standardize: bool = True,
         image_size: int = 227,
     ):
@@ -54,7 +57,7 @@ class WakeClassifier(L.LightningModule):
             self.net = net
         else:
             self.save_hyperparameters()
-            self.net = build_network(net, classes)
+            self.net = build_network(net, classes, image_size)
         # The seed's augmentation, on the device after transfer, training batches only.
         shift = translate_px / image_size
         self.augment = K.RandomAffine(degrees=rotate_deg, translate=(shift, shift), p=1.0)
@@ -101,6 +104,10 @@ class WakeClassifier(L.LightningModule):
         self.test_acc[dataloader_idx](logits, labels)
         self.confusion[dataloader_idx].update(logits, labels)
         self.log(f"test/acc/{variant}", self.test_acc[dataloader_idx], add_dataloader_idx=False)
+        if variant == self.hparams.trained_variant:
+            # The metric runs are sorted by (docs/design.md §3.8): the test accuracy on the
+            # variant the network was trained on.
+            self.log("test/acc", self.test_acc[dataloader_idx], add_dataloader_idx=False)
 
     def configure_optimizers(self) -> torch.optim.Optimizer:
         return torch.optim.SGD(

@@ -55,7 +55,10 @@ def build_model(values: dict[str, Any], data: WakeDataModule) -> WakeClassifier:
     """The ``model`` section's classifier, tested on ``data``'s test variants, sized to its images."""
     try:
         return WakeClassifier(
-            **values, test_variants=data.config.test_variants, image_size=data.sim.output_size
+            **values,
+            test_variants=data.config.test_variants,
+            trained_variant=data.config.variant,
+            image_size=data.sim.output_size,
         )
     except TypeError as error:
         raise ParameterError(f"model: {error}") from None
