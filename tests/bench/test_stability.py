@@ -7,15 +7,10 @@ from hypothesis import strategies as st
 
 from tests.conftest import SMALL_SIM
 from wakeml import SarSimulator, Scene
-from wakeml.bench.stability import corner_scenes, stability_rows, write_stability
+from wakeml.bench.stability import FLOAT32_TOLERANCE, corner_scenes, stability_rows, write_stability
 from wakeml.errors import ParameterError
 from wakeml.scene import MIN_SHIP_SPEED, SCENE_RANGES
 from wakeml.ships import SHIPS
-
-FLOAT32_TOLERANCE = 3e-4
-"""Relative L2 distance float32 may have from float64, per layer. Measured: the NRCS within 1e-6;
-the intensity up to 2e-4 where velocity bunching moves a 30 m/s tanker's wake return on a 1 m/s
-sea (float32 positions), for the seed's Bragg term and the current one alike; 3e-5 elsewhere."""
 
 ELEVATION_FLOOR_M = 1e-6
 """Below this RMS the resolved sea is flat (its peak is off the grid) and float32 may flush it to 0."""

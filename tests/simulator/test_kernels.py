@@ -3,11 +3,11 @@
 import pytest
 import torch
 
-from tests.bench.test_stability import FLOAT32_TOLERANCE
 from tests.conftest import SMALL_SIM
 from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, one batch
 from wakeml import SarSimulator
 from wakeml.bench.metrics import relative_l2
+from wakeml.bench.stability import FLOAT32_TOLERANCE
 from wakeml.simulator import kernels
 
 

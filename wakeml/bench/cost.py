@@ -23,7 +23,7 @@ from wakeml.bench.timing import median_seconds, once_seconds
 from wakeml.errors import ParameterError
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
-from wakeml.simulator import SarSimulator, SimConfig
+from wakeml.simulator import FIDELITY_PRESETS, SarSimulator, SimConfig
 from wakeml.simulator.wake import IntegralWakeSolver, RotatedWakeSolver, scene_offsets, ship_frame
 
 Rows = list[dict[str, Any]]
@@ -54,6 +54,12 @@ BATCH = 8
 """Scenes per call of the batched cost."""
 
 
+def _is_heavy(config: SimConfig) -> bool:
+    """A grid finer than ``standard``'s: a scene there costs ten of the others, and the quick
+    bench times it over fewer repeats."""
+    return config.resolved_grid_size > FIDELITY_PRESETS["standard"].grid_size
+
+
 def bench_preset(
     preset: str, sim: dict[str, Any], scene: Scene, repeats: int, compiled: bool = True
 ) -> dict[str, Any]:
@@ -71,8 +77,7 @@ def bench_preset(
             if record:
                 stage_times.setdefault(stage, []).append(seconds)
 
-    # A reference scene costs ten of the others: fewer repeats keep the quick bench quick.
-    heavy = config.resolved_grid_size > 512
+    heavy = _is_heavy(config)
     repeats = max(3, repeats // 5) if heavy else repeats
     warm = median_seconds(one_scene, repeats)
     batch = median_seconds(
@@ -145,7 +150,7 @@ def bench_wake(
         exact_solver = IntegralWakeSolver(oversampling=simulator.config.wake.integral_oversampling)
         exact = exact_solver.solve(hull, speed, ship_scene.heading, simulator.wake_grid, relax)["elevation"]
         error = far_field_error(one_wake()["elevation"], exact, simulator, ship_scene.heading)
-    if simulator.config.resolved_grid_size > 512:
+    if _is_heavy(simulator.config):
         repeats = max(3, repeats // 5)
     seeds = iter(range(10**9))
     simulator.simulate(ship_scene)  # the wake is cached from here on

@@ -25,6 +25,7 @@ from typing import Any
 import torch
 
 from wakeml.bench.metrics import relative_l2
+from wakeml.bench.stability import FLOAT32_TOLERANCE
 from wakeml.bench.timing import machine_description
 from wakeml.bench.train_loop import train_batches, train_step
 from wakeml.data.datasets import SceneStream, StreamSampling
@@ -32,9 +33,6 @@ from wakeml.models.alexnet import alexnet_one_channel
 from wakeml.reporting.tables import rows_markdown
 from wakeml.scene import Scene
 from wakeml.simulator import SarSimulator
-
-FLOAT32_TOLERANCE = 3e-4
-"""Relative L2 distance allowed between two float32 computations of a layer (the stability tests')."""
 
 SEED_PROTOCOL_IMAGES = 3 * 50 * 27_648
 """Training images of the seed's protocol: three networks, 50 epochs, 60 % of 46,080 scenes."""

@@ -22,6 +22,14 @@ FETCHES_M: tuple[float, float] = (1e3, 2e5)
 """The ends of ``sim.fetch_m``'s range [m]."""
 HEADINGS_DEG: tuple[float, float] = (0.0, 90.0)
 """Grazing headings: along ground range (+x) and along azimuth (+y)."""
+FLOAT32_TOLERANCE = 5e-4
+"""Relative L2 distance float32 may have from float64, per layer. Measured: the NRCS within 1e-6;
+the intensity up to 2e-4 where velocity bunching moves a 30 m/s tanker's wake return on a 1 m/s
+sea (float32 positions), and 3.9e-4 for a 17 m/s fishing vessel's rotated wake at 50 deg, whose
+fields agree to 1e-7 but whose displaced returns, 44 cells at R/V = 110 s, land on float32
+positions; 3e-5 elsewhere. Also what two float32 computations of a layer (compiled or not, CPU
+or GPU) may differ by."""
+
 SMALLEST_SHIP = min(SHIPS.values(), key=lambda ship: ship.length).key
 LARGEST_SHIP = max(SHIPS.values(), key=lambda ship: ship.length).key
 COMPARED_LAYERS = tuple(name for name in LAYERS if name != "sea_elevation")

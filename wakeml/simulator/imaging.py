@@ -84,15 +84,16 @@ def sea_reference(nrcs: Tensor, wake_elevation: Tensor | None) -> Tensor:
     means = []
     for i, scene in enumerate(nrcs):
         values = scene.double()
-        mean = values.mean()
+        sea, count = None, 0
         if wake_elevation is not None:
             wake = wake_elevation[i].abs()
             peak = float(wake.max())
             sea = wake <= 0.01 * peak
             count = int(sea.sum())
-            if peak > 0 and count >= 0.1 * sea.numel():
-                mean = torch.where(sea, values, 0.0).sum() / count
-        means.append(mean)
+        if sea is not None and peak > 0 and count >= 0.1 * sea.numel():
+            means.append(torch.where(sea, values, 0.0).sum() / count)
+        else:
+            means.append(values.mean())
     reference = torch.stack(means).to(nrcs.dtype).reshape(-1, 1, 1)
     return reference.clamp_min(torch.finfo(nrcs.dtype).tiny)
 

@@ -385,30 +385,31 @@ class RotatedWakeSolver:
 
     def __init__(self, base: WakeSolver, cache_size: int = 64):
         self.base = base
-        self._ship_frame: LruCache[dict[str, Tensor]] = LruCache(cache_size)
+        self._ship_frame: LruCache[Tensor] = LruCache(cache_size)
 
     @staticmethod
     def ship_grid(grid: WakeGrid) -> WakeGrid:
         """The square grid, centred on the ship, that holds ``grid`` turned to any heading (with
-        two cells more each side for the bicubic kernel)."""
+        four cells more each side, for the bicubic kernel's reach)."""
         half_diagonal = math.hypot(0.5 * grid.rows, 0.5 * grid.size)
         size = 2 * (math.ceil(half_diagonal) + 4)
         return WakeGrid(size, grid.spacing, grid.dtype, grid.device, 0)
 
-    def heading_zero(
-        self, hull: Hull, speed: float, grid: WakeGrid, relaxation_rate: float
-    ) -> dict[str, Tensor]:
-        """The ``SHIP_FRAME_FIELDS`` at heading 0 on ``ship_grid(grid)``, cached."""
+    def heading_zero(self, hull: Hull, speed: float, grid: WakeGrid, relaxation_rate: float) -> Tensor:
+        """The ``SHIP_FRAME_FIELDS`` at heading 0 on ``ship_grid(grid)``, stacked (1, 9, N, N) as the
+        interpolation reads them, cached."""
         ship_grid = self.ship_grid(grid)
         base = self.base
         if isinstance(base, FFTWakeSolver):
             # A periodic domain at least as wide as the scene's own solve would have: the same
             # damping, and what wraps around stays as far.
             base = dataclasses.replace(base, pad=max(2, math.ceil(base.pad * grid.size / ship_grid.size)))
-        return self._ship_frame.get(
-            (hull, speed, ship_grid, relaxation_rate),
-            lambda: base.solve(hull, speed, 0.0, ship_grid, relaxation_rate, SHIP_FRAME_FIELDS),
-        )
+
+        def solve() -> Tensor:
+            fields = base.solve(hull, speed, 0.0, ship_grid, relaxation_rate, SHIP_FRAME_FIELDS)
+            return torch.stack([fields[name] for name in SHIP_FRAME_FIELDS])[None]
+
+        return self._ship_frame.get((hull, speed, ship_grid, relaxation_rate), solve)
 
     def solve(
         self,
@@ -421,24 +422,28 @@ class RotatedWakeSolver:
     ) -> dict[str, Tensor]:
         if fields != WAKE_FIELDS:
             raise ValueError("a rotated wake gives the WAKE_FIELDS only")
-        zero = self.heading_zero(hull, speed, grid, relaxation_rate)
-        ship_grid = self.ship_grid(grid)
+        stacked = self.heading_zero(hull, speed, grid, relaxation_rate)
+        size, spacing = stacked.shape[-1], grid.spacing
         heading = math.radians(heading_deg)
         c, s = math.cos(heading), math.sin(heading)
         dx, dy = scene_offsets(grid, torch.float64)
         # ship_frame(d, heading) = ship_frame(R d, 0) with R d = (x c + y s, -x s + y c).
         x0, y0 = dx * c + dy * s, -dx * s + dy * c
-        scale = 2.0 / (ship_grid.spacing * (ship_grid.size - 1))
-        centre = 0.5 * ship_grid.size / (ship_grid.size - 1) * 2.0 - 1.0  # the ship's normalised index
+        # Cell i of the ship grid lies at offset (i - size / 2) spacing; align_corners maps
+        # index 0 to -1 and size - 1 to +1.
+        scale = 2.0 / (spacing * (size - 1))
+        centre = size / (size - 1) - 1.0  # the ship's normalised index
         sample_at = torch.stack([y0 * scale + centre, x0 * scale + centre], dim=-1)  # (width, height)
-        stacked = torch.stack([zero[name] for name in SHIP_FRAME_FIELDS])[None]
+        # In float64 whatever the working precision: float32 sample positions, ~1e-5 cells off,
+        # shift the short waves enough that velocity bunching turns it into a 5e-3 difference
+        # between the float32 and float64 images (seen at 50 deg and R/V = 110 s).
         read = torch.nn.functional.grid_sample(
-            stacked,
-            sample_at[None].to(stacked.dtype),
+            stacked.double(),
+            sample_at[None],
             mode="bicubic",
             padding_mode="zeros",
             align_corners=True,
-        )[0]
+        )[0].to(stacked.dtype)
         at = dict(zip(SHIP_FRAME_FIELDS, read, strict=True))
         # Vectors at R d turn back by R^T: v_scene = (c v_x - s v_y, s v_x + c v_y).
         return {
