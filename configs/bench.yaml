@@ -24,7 +24,7 @@ data_bench:          # streamed data against AlexNet training speed (steps: 0 sk
   threads: null      # training threads; null: torch's choice
   compile: true      # stream with sim.compile=true
 training_bench:      # section training: training images/s per experiment, streamed and in memory (training.md)
-  experiments: [smoke, paper_cpu]
+  experiments: [smoke, stream_cpu]
   steps: 6
   workers: [0, 1]
   threads: null

@@ -144,3 +144,33 @@ def test_every_verb_is_a_command_module_with_run():
     assert set(VERBS) == {"fit", "tune", "evaluate", "simulate", "bench", "plugins", "export"}
     for verb, module in VERBS.items():
         assert module == f"wakeml.commands.{verb}" and callable(importlib.import_module(module).run)
+
+
+@pytest.mark.parametrize(
+    ("verb", "override", "key"),
+    [
+        ("export", "out={file}/export", "out"),
+        ("simulate", "out={file}/scene.npz", "out"),
+        ("simulate", "png={file}/scene.png", "png"),
+        ("fit", "out_dir={file}/outputs", "out_dir"),
+        ("evaluate", "evaluate.out={file}/evaluation evaluate.networks.denoised=run", "evaluate.out"),
+        ("bench", "out_dir={file}/results", "out_dir"),
+    ],
+)
+def test_every_writing_verb_refuses_an_output_it_cannot_create_before_working(
+    verb, override, key, tmp_path, monkeypatch, capsys
+):
+    monkeypatch.chdir(tmp_path)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    assert main([verb, *override.format(file=blocker).split()]) == 2
+    message = capsys.readouterr().err
+    assert f"{key} = " in message and f"cannot be created: {str(blocker)!r} is a file" in message
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # nothing written, nothing simulated
+
+
+def test_an_existing_file_where_a_folder_goes_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "export").write_text("")
+    assert main(["export", "out=export"]) == 2
+    assert "out = 'export' is a file, not a folder" in capsys.readouterr().err

@@ -1,6 +1,7 @@
 """The MLflow UI, for real: served on loopback over the store ``fit`` wrote, read by headless Chromium."""
 
 import html
+import json
 import os
 import re
 import shutil
@@ -8,6 +9,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.parse
 import urllib.request
 from pathlib import Path
 
@@ -77,18 +79,39 @@ def _visible_text(dom: str) -> str:
     return " ".join(html.unescape(re.sub(r"<[^>]+>", " ", dom)).split())
 
 
+def _compare_address(url: str, experiment: str, runs: list[str], metric: str) -> str:
+    """The UI's chart of ``metric`` against step for ``runs`` (what *Compare* leads to)."""
+    ids = urllib.parse.quote(json.dumps(runs))
+    return (
+        f"{url}/#/metric?runs={ids}&metric={urllib.parse.quote(json.dumps(metric))}"
+        f"&experiments={urllib.parse.quote(json.dumps([experiment]))}&plot_metric_keys="
+        f"{urllib.parse.quote(json.dumps([metric]))}&x_axis=step"
+    )
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(BROWSER is None, reason="no Chromium: .ci/run installs Debian's chromium package")
-def test_the_mlflow_ui_shows_the_fit_runs_and_metrics(tmp_path):
+def test_the_mlflow_ui_opens_on_the_fit_runs_and_compares_them(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    fit = subprocess.run(
-        [sys.executable, "-m", "wakeml", "fit", *FIT], cwd=tmp_path, env=env, capture_output=True, text=True
-    )
-    assert fit.returncode == 0, fit.stderr[-3000:]
+    for name in ("run_a", "run_b"):
+        command = [
+            sys.executable,
+            "-m",
+            "wakeml",
+            "fit",
+            *FIT,
+            f"name={name}",
+            f"seed={len(name) + ord(name[-1])}",
+        ]
+        fit = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+        assert fit.returncode == 0, fit.stderr[-3000:]
     store = f"sqlite:///{tmp_path.resolve() / 'mlflow.db'}"
     client = MlflowClient(tracking_uri=store)
     experiment = client.get_experiment_by_name("wakeml")
-    (run,) = client.search_runs([experiment.experiment_id])
+    assert experiment.tags.get("mlflow.experimentKind") == "custom_model_development"
+    runs = client.search_runs([experiment.experiment_id], order_by=["attributes.start_time ASC"])
+    assert [r.info.run_name for r in runs] == ["run_a", "run_b"]
+    run = runs[0]
 
     port = _free_port()
     url = f"http://127.0.0.1:{port}"
@@ -102,16 +125,32 @@ def test_the_mlflow_ui_shows_the_fit_runs_and_metrics(tmp_path):
     )
     try:
         _wait_healthy(url, server)
-        runs_page = f"{url}/#/experiments/{experiment.experiment_id}/runs"
+        first_page = f"{url}/#/experiments/{experiment.experiment_id}"  # what a click on the experiment opens
+        runs_page = f"{first_page}/runs"
         run_page = f"{runs_page}/{run.info.run_id}"
+        compare_page = _compare_address(
+            url, experiment.experiment_id, [r.info.run_id for r in runs], "val/acc"
+        )
+        opened = _visible_text(_browse(first_page, tmp_path / "profile", "--dump-dom"))
+        assert "run_a" in opened and "run_b" in opened, opened[:2000]
+        assert "first trace" not in opened, opened[:2000]  # not the GenAI onboarding page
         listed = _visible_text(_browse(runs_page, tmp_path / "profile", "--dump-dom"))
-        assert "smoke" in listed and "1 matching run" in listed, listed[:2000]
+        assert "run_a" in listed and "2 matching runs" in listed, listed[:2000]
         shown = _visible_text(_browse(run_page, tmp_path / "profile", "--dump-dom"))
         for metric in ("train/loss", "train/acc", "val/loss", "val/acc"):
             assert metric in shown, (metric, shown[:2000])
-        assert f"val/acc {run.data.metrics['val/acc']:g}" in shown or "val/acc 0" in shown
+        compared = _browse(compare_page, tmp_path / "profile", "--dump-dom")
+        text = _visible_text(compared)
+        assert "val/acc" in text and "run_a" in text and "run_b" in text, text[:2000]
+        assert "<svg" in compared or "<canvas" in compared  # the chart is drawn
         SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-        for name, page in (("mlflow_ui_runs.png", runs_page), ("mlflow_ui_run.png", run_page)):
+        pages = {
+            "mlflow_ui_experiment.png": first_page,
+            "mlflow_ui_runs.png": runs_page,
+            "mlflow_ui_run.png": run_page,
+            "mlflow_ui_compare.png": compare_page,
+        }
+        for name, page in pages.items():
             shot = SCREENSHOTS / name
             _browse(page, tmp_path / "profile", f"--screenshot={shot}", "--window-size=1400,1000")
             assert shot.stat().st_size > 10_000

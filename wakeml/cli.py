@@ -10,7 +10,7 @@ from wakeml.plugins import PluginError
 USAGE = """usage: python -m wakeml VERB [key=value ...]
 
 verbs:
-  fit        train a classifier (experiment=smoke|noise_free|noisy|denoised|paper_cpu), tracked in MLflow
+  fit        train a classifier (experiment=smoke|noise_free|noisy|denoised|table3_cpu|stream_cpu), tracked in MLflow
   tune       Bayesian search (Optuna) for a fit's learning rate, momentum and L2, tracked in MLflow
   evaluate   Table 3, confusion matrices and a labelled sample grid for trained networks
   simulate   simulate one scene; writes out=scene.npz (and png=FILE)

@@ -10,7 +10,36 @@ from typing import Any
 import numpy as np
 import torch
 
+from wakeml.errors import ParameterError
+
 SCALARS = ("grid_spacing_m", "pixel_spacing_m")
+
+
+def check_writable(key: str, path: str | Path, folder: bool = True) -> Path:
+    """``path`` if it (a folder, or a file when ``folder`` is false) can be created or written,
+    else a ParameterError naming ``key``: checked before any work starts, so that an hour of
+    simulation never ends in a failed write.
+
+    Raises:
+        ParameterError: the path, or the first part of it that exists, is not a writable folder.
+    """
+    target = Path(path)
+    if target.exists():
+        if folder and not target.is_dir():
+            raise ParameterError(f"{key} = {str(path)!r} is a file, not a folder")
+        if not folder and target.is_dir():
+            raise ParameterError(f"{key} = {str(path)!r} is a folder, not a file")
+        if not os.access(target if folder else target.parent, os.W_OK):
+            raise ParameterError(f"{key} = {str(path)!r} is not writable")
+        return target
+    ancestor = target.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ParameterError(f"{key} = {str(path)!r} cannot be created: {str(ancestor)!r} is a file")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ParameterError(f"{key} = {str(path)!r} cannot be created: {str(ancestor)!r} is not writable")
+    return target
 
 
 def atomic_write(path: Path, write: Any) -> None:

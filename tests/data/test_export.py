@@ -12,7 +12,7 @@ import torch
 from wakeml.cli import main
 from wakeml.data import GridSelection, SynthWakeGrid
 from wakeml.data.datasets import GridBatches
-from wakeml.data.export import PNG_SCALE, read_png
+from wakeml.data.layout import PNG_SCALE, read_png
 
 from ..conftest import SMALL_SIM
 

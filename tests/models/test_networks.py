@@ -100,7 +100,7 @@ def test_the_translation_is_in_pixels_of_the_data():
 
 
 def test_a_fit_sizes_its_network_to_the_simulated_images():
-    _, data, model = prepare(["experiment=paper_cpu", "model=compact"])
+    _, data, model = prepare(["experiment=stream_cpu", "model=compact"])
     assert model.hparams.image_size == data.sim.output_size == 113
     assert model.hparams.net == "compact"
 

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
+import torch
 from mlflow.tracking import MlflowClient
 
 from wakeml.cli import main
@@ -37,6 +38,10 @@ def _client(cwd: Path) -> MlflowClient:
 def test_smoke_fit_from_the_cli_is_tracked_in_the_sqlite_store(tmp_path):
     result = _fit(tmp_path, "experiment=smoke")
     assert result.returncode == 0, result.stderr[-3000:]
+    printed = result.stdout + result.stderr
+    for benign in ("💡 Tip", "LeafSpec", "You have overridden `on_after_batch_transfer`"):
+        assert benign not in printed, benign  # silenced at their source (wakeml/training/quiet.py)
+    assert "projected wall time" in printed
     client = _client(tmp_path)
     (experiment,) = [e for e in client.search_experiments() if e.name == "wakeml"]
     (run,) = client.search_runs([experiment.experiment_id])
@@ -87,6 +92,48 @@ def test_a_killed_fit_resumes_into_the_same_run(tmp_path):
     steps = sorted({m.step for m in client.get_metric_history(run_id, "train/loss")})
     assert steps[-1] >= 8 > before  # the step count continued past the kill
     assert client.get_run(run_id).info.status == "FINISHED"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_fit_stopped_by_a_signal_saves_a_checkpoint_ends_killed_and_continues(tmp_path, signum, status):
+    overrides = [
+        "experiment=smoke",
+        *QUICK,
+        "trainer.val_check_interval=100",  # no validation before the signal: no checkpoint but the one it writes
+        "trainer.log_every_n_steps=1",
+        "checkpoint.every_minutes=null",
+        "trainer.enable_progress_bar=false",
+        "test=false",
+    ]
+    command = [sys.executable, "-m", "wakeml", "fit", *overrides, "trainer.max_steps=200"]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    process = subprocess.Popen(
+        command, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    lines = []
+    assert process.stdout is not None
+    for line in process.stdout:  # the projection is printed once training steps are timed
+        lines.append(line)
+        if "projected wall time" in line:
+            break
+    process.send_signal(signum)
+    lines += process.stdout.readlines()
+    assert process.wait(timeout=120) == status, "".join(lines)[-3000:]
+    folder = tmp_path / "outputs" / "smoke"
+    last = folder / "checkpoints" / "last.ckpt"
+    assert last.is_file() and not (folder / "checkpoints" / "best.ckpt").exists()
+    stopped_at = int(torch.load(last, map_location="cpu", weights_only=False)["global_step"])
+    assert 1 <= stopped_at < 200 and "ckpt_path=last" in "".join(lines)
+    run_id = (folder / RUN_ID_FILE).read_text()
+    client = _client(tmp_path)
+    assert client.get_run(run_id).info.status == "KILLED"
+    result = _fit(tmp_path, *overrides, f"trainer.max_steps={stopped_at + 2}", "ckpt_path=last")
+    assert result.returncode == 0, result.stderr[-3000:]
+    runs = client.search_runs([client.get_experiment_by_name("wakeml").experiment_id])
+    assert [r.info.run_id for r in runs] == [run_id] and client.get_run(run_id).info.status == "FINISHED"
+    steps = sorted({m.step for m in client.get_metric_history(run_id, "train/loss")})
+    assert steps[-1] == stopped_at + 1  # two more steps, counted on from the checkpoint
 
 
 EXPERIMENTS = sorted(path.stem for path in (config_dir() / "experiment").glob("*.yaml"))
@@ -183,14 +230,23 @@ def test_evaluate_writes_table_3_figures_and_an_mlflow_run(tmp_path, monkeypatch
     table = (tmp_path / "evaluation" / "table3.md").read_text()
     assert "| I-Net |" in table and "| I_d-Net |" in table and "test I_n" in table
     rows = (tmp_path / "evaluation" / "table3.csv").read_text().splitlines()
-    assert rows[0] == "network,split,variant,accuracy" and len(rows) == 1 + 2 * 2 * 3
+    assert rows[0] == "network,split,variant,accuracy,seed_accuracy" and len(rows) == 1 + 2 * 2 * 3
+    assert "noise_free,test,noise_free," in "\n".join(rows) and any(r.endswith(",0.9616") for r in rows)
+    assert "Distance from the seed" in table and "| I_d-Net | - | " in table
+    assert (tmp_path / "evaluation" / "curves.png").is_file()
     client = _client(tmp_path)
     (evaluation,) = client.search_runs(
         [client.get_experiment_by_name("wakeml").experiment_id], "attributes.run_name = 'evaluate'"
     )
     assert "test/acc/noisy/denoised" in evaluation.data.metrics
     artifacts = {a.path for a in client.list_artifacts(evaluation.info.run_id)}
-    assert {"table3.md", "table3.csv", "confusion_denoised_on_noisy.png", "sample_grid.png"} <= artifacts
+    assert {
+        "table3.md",
+        "table3.csv",
+        "confusion_denoised_on_noisy.png",
+        "sample_grid.png",
+        "curves.png",
+    } <= artifacts
 
 
 def test_evaluate_needs_a_network(capsys, tmp_path, monkeypatch):

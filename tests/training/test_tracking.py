@@ -5,6 +5,7 @@ from mlflow.tracking import MlflowClient
 
 from wakeml.errors import ParameterError
 from wakeml.training.tracking import (
+    EXPERIMENT_KIND_TAG,
     RUN_ID_FILE,
     LoggerConfig,
     experiment_id,
@@ -27,6 +28,18 @@ def test_an_experiment_is_made_once(tmp_path):
     first = experiment_id(client, "wakeml")
     assert experiment_id(client, "wakeml") == first
     assert [e.name for e in client.search_experiments() if e.name == "wakeml"] == ["wakeml"]
+
+
+def test_experiments_are_tagged_as_model_training_for_the_ui(tmp_path):
+    client = MlflowClient(tracking_uri=f"sqlite:///{tmp_path / 'mlflow.db'}")
+    made = experiment_id(client, "wakeml")
+    assert client.get_experiment(made).tags[EXPERIMENT_KIND_TAG] == "custom_model_development"
+    older = client.create_experiment("made_before")  # untagged, as wakeml's older stores are
+    experiment_id(client, "made_before")
+    assert client.get_experiment(older).tags[EXPERIMENT_KIND_TAG] == "custom_model_development"
+    chosen = client.create_experiment("chosen", tags={EXPERIMENT_KIND_TAG: "genai_development"})
+    experiment_id(client, "chosen")  # a kind someone chose is kept
+    assert client.get_experiment(chosen).tags[EXPERIMENT_KIND_TAG] == "genai_development"
 
 
 def test_params_are_flat_with_lists_as_json():

@@ -96,7 +96,7 @@ class TrainingBenchSettings:
         threads: torch threads the main process trains on (None: all).
     """
 
-    experiments: tuple[str, ...] = ("smoke", "paper_cpu")
+    experiments: tuple[str, ...] = ("smoke", "stream_cpu")
     steps: int = 6
     workers: tuple[int, ...] = (0, 1)
     threads: int | None = None

@@ -4,12 +4,14 @@ from tqdm import tqdm
 
 from wakeml.bench import BenchSettings, run_bench
 from wakeml.config import compose_config, to_container
+from wakeml.io import check_writable
 from wakeml.reporting.tables import Report
 
 
 def run(overrides: list[str]) -> int:
     """Compose ``bench.yaml`` with ``overrides``, check it, run the sections; returns the exit status."""
     settings = BenchSettings.from_mapping(to_container(compose_config("bench", overrides)))
+    check_writable("out_dir", settings.out_dir)
     with tqdm(total=len(settings.sections), unit="section", desc="bench") as progress:
 
         def start(name: str, announcement: str) -> None:

@@ -4,7 +4,7 @@ from pathlib import Path
 
 from wakeml import __version__
 from wakeml.config import compose_config, to_container
-from wakeml.io import scene_arrays, write_npz
+from wakeml.io import check_writable, scene_arrays, write_npz
 from wakeml.reporting.plots import plot_layers
 from wakeml.scene import Scene
 from wakeml.simulator import get_simulator
@@ -16,6 +16,9 @@ def run(overrides: list[str]) -> int:
     cfg = to_container(compose_config("simulate", overrides))
     scene = Scene.from_mapping(cfg["scene"])
     sim = SimConfig.from_mapping(cfg["sim"])
+    check_writable("out", cfg["out"], folder=False)
+    if cfg["png"]:
+        check_writable("png", cfg["png"], folder=False)
     simulator = get_simulator(sim, cfg["device"])
     outputs = cfg["outputs"]
     plan = simulator.plan(outputs)

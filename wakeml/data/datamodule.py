@@ -1,8 +1,10 @@
-"""``WakeDataModule``: the grid (``data=synthwake``) or an endless stream (``data=stream``) for training,
-with fixed, seeded validation and test sets from the grid's splits either way."""
+"""``WakeDataModule``: the grid (``data=synthwake``), an endless stream (``data=stream``) or a stored
+export (``data=stored``) for training, with fixed, seeded validation and test sets from the grid's
+splits every way."""
 
 import dataclasses
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import lightning as L
@@ -11,6 +13,7 @@ from torch.utils.data import DataLoader
 
 from wakeml.data.datasets import GridBatches, SceneStream, StreamSampling, as_sim_config, variant_layer
 from wakeml.data.grid import INCIDENCES, WIND_DIRECTIONS, WIND_SPEEDS, GridSelection, SynthWakeGrid
+from wakeml.data.stored import StoredBatches, StoredImages, StoredScenes, read_export_record
 from wakeml.errors import ParameterError, check_choice
 from wakeml.settings import as_tuple, field_names, reject_unknown
 from wakeml.simulator import SimConfig
@@ -24,12 +27,15 @@ class DataConfig:
     """Settings of the data (``configs/data/*.yaml``); ``from_mapping`` reads that section.
 
     Attributes:
-        source: ``synthwake`` (train on the grid's train split) or ``stream``.
+        source: ``synthwake`` (train on the grid's train split), ``stream``, or ``stored`` (every
+            split read from the export at ``root``).
+        root: the export's folder, for ``stored``.
         variant: the training variant, ``noise_free``, ``noisy`` or ``denoised``.
         test_variants: variants whose test sets ``test_dataloader`` returns too.
         batch_size, num_workers: of every loader.
         seed, split_seed: of the grid's scenes and of its split.
-        ships, incidences, wind_speeds, limit: a sub-grid (``None`` keeps everything).
+        ships, incidences, wind_speeds, limit: a sub-grid (``None`` keeps everything; for
+            ``stored``, all ``None`` keeps the export's own selection).
         stream: how the stream draws (``data.stream.mode``, ``wind_speed``, ``incidence``,
             ``scenes_per_wake``; the last also groups the grid's train batches).
         stream_seed: the stream's base seed (``data.stream.seed``).
@@ -38,6 +44,7 @@ class DataConfig:
     """
 
     source: str = "synthwake"
+    root: str | None = None
     variant: str = "denoised"
     test_variants: tuple[str, ...] = ("noise_free", "noisy", "denoised")
     batch_size: int = 32
@@ -53,7 +60,14 @@ class DataConfig:
     sim_device: str = "cpu"
 
     def __post_init__(self) -> None:
-        check_choice("data.source", self.source, ["synthwake", "stream"])
+        check_choice("data.source", self.source, ["synthwake", "stream", "stored"])
+        if self.root == "???":
+            raise ParameterError("data.root: data=stored reads an export; give its folder, data.root=DIR")
+        if (self.source == "stored") != (self.root is not None):
+            raise ParameterError(
+                f"data.root = {self.root!r} with data.source = {self.source!r}: data=stored reads the export "
+                "at data.root=DIR, and only it takes a root"
+            )
         variant_layer(self.variant)
         for variant in self.test_variants:
             variant_layer(variant, "data.test_variants")
@@ -92,6 +106,29 @@ class DataConfig:
         """The sub-grid these settings select."""
         return GridSelection(self.ships, self.incidences, self.wind_speeds, self.limit)
 
+    @property
+    def selects(self) -> bool:
+        """Whether any sub-grid key is set."""
+        return any(v is not None for v in (self.ships, self.incidences, self.wind_speeds, self.limit))
+
+
+def stored_settings(config: DataConfig) -> tuple[DataConfig, SimConfig]:
+    """For ``data=stored``: ``config`` with the export's seeds (and its selection, unless one is
+    set), and the simulator settings the export was made with (which size the network)."""
+    record = read_export_record(Path(config.root or ""))
+    exported = DataConfig.from_mapping(record["data"])
+    chosen = config.selection if config.selects else exported.selection
+    settings = dataclasses.replace(
+        config,
+        seed=exported.seed,
+        split_seed=exported.split_seed,
+        ships=chosen.ships,
+        incidences=chosen.incidences,
+        wind_speeds=chosen.wind_speeds,
+        limit=chosen.limit,
+    )
+    return settings, SimConfig.from_mapping(record["sim"])
+
 
 class WakeDataModule(L.LightningDataModule):
     """Train, validation and test loaders of simulated scenes.
@@ -112,36 +149,51 @@ class WakeDataModule(L.LightningDataModule):
         super().__init__()
         self.config = config if isinstance(config, DataConfig) else DataConfig.from_mapping(config)
         self.sim = as_sim_config(sim)
+        self.store: StoredImages | None = None
+        if self.config.source == "stored":
+            self.config, self.sim = stored_settings(self.config)
         c = self.config
         self.grid = SynthWakeGrid(c.selection, seed=c.seed, split_seed=c.split_seed)
+        if c.source == "stored":
+            self.store = StoredImages(Path(c.root or ""), self.grid)
+            for variant in {c.variant, *c.test_variants}:
+                if variant not in self.store.variants:
+                    raise ParameterError(
+                        f"data.variant / data.test_variants: {variant!r} was not exported to {c.root!r}; "
+                        f"it holds {list(self.store.variants)}"
+                    )
         self.batches_consumed = 0
         self._resume_from = 0
 
     # ------------------------------------------------------------- datasets
-    def split_batches(self, split: str, variant: str) -> GridBatches:
+    def batches(
+        self, indices: list[int], variant: str, batch_size: int | None = None
+    ) -> GridBatches | StoredBatches:
+        """Batches of the grid positions ``indices`` in ``variant``: simulated, or read from the export."""
+        size = batch_size or self.config.batch_size
+        if self.store is not None:
+            return StoredBatches(self.store, indices, variant, size)
+        return GridBatches(self.grid, indices, variant, size, self.sim, self.config.sim_device)
+
+    def split_batches(self, split: str, variant: str) -> GridBatches | StoredBatches:
         """The batches of a grid split in ``variant``, in the fixed, seeded mix of ``split_order``."""
         # Mixed, so that a limited number of validation or test batches still holds every
         # class (the grid's own order runs one ship after another).
-        return GridBatches(
-            self.grid,
-            self.split_order(split, self.config.split_seed),
-            variant,
-            self.config.batch_size,
-            self.sim,
-            self.config.sim_device,
-        )
+        return self.batches(self.split_order(split, self.config.split_seed), variant)
 
-    def train_dataset(self) -> GridBatches | SceneStream:
-        """The training data: the grid's train split, or the stream from where it stopped."""
+    def train_dataset(self) -> GridBatches | StoredScenes | SceneStream:
+        """The training data: the grid's train split (simulated or stored), or the stream from where it stopped."""
         c = self.config
-        if c.source == "synthwake":
+        if self.store is not None:
+            # Read scene by scene, so that the loader draws new batches every epoch.
+            return StoredScenes(self.store, self.grid.indices("train"), c.variant)
+        if c.source != "stream":
             # A fixed, seeded mix of the train split, so that every batch holds all classes;
             # the loader shuffles the order of the batches each epoch.
             order = torch.randperm(
                 len(self.grid.indices("train")), generator=torch.Generator().manual_seed(c.seed)
             )
-            indices = [self.grid.indices("train")[i] for i in order.tolist()]
-            return GridBatches(self.grid, indices, c.variant, c.batch_size, self.sim, c.sim_device)
+            return self.batches([self.grid.indices("train")[i] for i in order.tolist()], c.variant)
         rank, world = (
             (self.trainer.global_rank, self.trainer.world_size) if self.trainer is not None else (0, 1)
         )
@@ -169,11 +221,11 @@ class WakeDataModule(L.LightningDataModule):
         order = torch.randperm(len(chunks), generator=torch.Generator().manual_seed(seed)).tolist()
         return [i for j in order for i in chunks[j]]
 
-    def _loader(self, dataset: Any, shuffle: bool = False) -> DataLoader:
+    def _loader(self, dataset: Any, shuffle: bool = False, batch_size: int | None = None) -> DataLoader:
         workers = self.config.num_workers
         return DataLoader(
             dataset,
-            batch_size=None,  # the datasets simulate whole batches at once
+            batch_size=batch_size,  # None: the datasets give whole batches (simulated together)
             shuffle=shuffle,
             num_workers=workers,
             persistent_workers=workers > 0,
@@ -182,7 +234,13 @@ class WakeDataModule(L.LightningDataModule):
 
     def train_dataloader(self) -> DataLoader:
         self.batches_consumed = self._resume_from
-        return self._loader(self.train_dataset(), shuffle=self.config.source == "synthwake")
+        dataset = self.train_dataset()
+        per_scene = isinstance(dataset, StoredScenes)
+        return self._loader(
+            dataset,
+            shuffle=self.config.source != "stream",
+            batch_size=self.config.batch_size if per_scene else None,
+        )
 
     def val_dataloader(self) -> DataLoader:
         return self._loader(self.split_batches("val", self.config.variant))

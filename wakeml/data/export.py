@@ -1,6 +1,6 @@
 """A stored copy of the grid: one image per scene and variant, and ``manifest.csv``.
 
-Images are 16-bit grayscale PNGs of the network inputs (eq. 1-2, in [0, 1]), named
+Images are 16-bit PNGs in the layout of ``wakeml.data.layout``, named
 ``<variant>/<index>_<ship>.png`` with ``index`` the scene's place in the 46,080-scene
 grid. Every file is written to a temporary name and renamed, so an interrupted export
 leaves no half-written image; run again, it skips what is done and finishes; the
@@ -14,31 +14,16 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from PIL import Image
 from tqdm import tqdm
 
 from wakeml.data.datamodule import DataConfig
 from wakeml.data.datasets import VARIANT_LAYERS, variant_layer
 from wakeml.data.grid import SynthWakeGrid
+from wakeml.data.layout import EXPORT_RECORD, MANIFEST, MANIFEST_COLUMNS, image_path, write_png
 from wakeml.errors import ParameterError
 from wakeml.io import atomic_write
 from wakeml.settings import as_tuple, field_names, reject_unknown
 from wakeml.simulator import SimConfig, get_simulator
-
-MANIFEST_COLUMNS = (
-    "index",
-    "ship",
-    "label",
-    "ship_speed",
-    "heading",
-    "wind_speed",
-    "wind_dir",
-    "incidence",
-    "seed",
-    "split",
-)
-PNG_SCALE = 65535
 
 
 @dataclass(frozen=True)
@@ -71,27 +56,6 @@ class ExportConfig:
         return cls(**values)
 
 
-def image_path(out: Path, variant: str, index: int, ship: str) -> Path:
-    """Where the image of grid scene ``index`` and ``variant`` goes."""
-    return out / variant / f"{index:05d}_{ship}.png"
-
-
-def write_png(path: Path, image: np.ndarray) -> None:
-    """A [0, 1] image as a 16-bit PNG, atomically."""
-    pixels = np.round(np.clip(image, 0.0, 1.0) * PNG_SCALE).astype(np.uint16)
-
-    def save(file: Any) -> None:
-        Image.fromarray(pixels).save(file, format="PNG")
-
-    atomic_write(path, save)
-
-
-def read_png(path: Path) -> np.ndarray:
-    """A 16-bit PNG back as float32 in [0, 1]."""
-    with Image.open(path) as image:
-        return np.asarray(image, dtype=np.float32) / PNG_SCALE
-
-
 def manifest(grid: SynthWakeGrid) -> str:
     """``manifest.csv``: one row per scene of ``grid``, ``MANIFEST_COLUMNS`` in order."""
     buffer = io.StringIO()
@@ -114,7 +78,7 @@ def export_grid(settings: ExportConfig, data: DataConfig, sim: SimConfig, out: P
     Args:
         settings: what to export.
         data: the grid selection and seeds (``export.limit``, when set, replaces ``data.limit``);
-            ``export.json`` records them as given.
+            ``export.json`` records the selection exported, so that ``data=stored`` reads it back.
         sim: the simulator settings.
         out: the folder.
         device: where the simulator runs.
@@ -148,8 +112,8 @@ def export_grid(settings: ExportConfig, data: DataConfig, sim: SimConfig, out: P
                             image_path(out, variant, index, scenes[k].ship), images[layer][row].cpu().numpy()
                         )
             progress.update(len(positions))
-    record = {"data": data.to_dict(), "sim": sim.to_dict(), "variants": list(variants)}
-    atomic_write(out / "export.json", lambda f: f.write(json.dumps(record, indent=2).encode()))
+    record = {"data": selected.to_dict(), "sim": sim.to_dict(), "variants": list(variants)}
+    atomic_write(out / EXPORT_RECORD, lambda f: f.write(json.dumps(record, indent=2).encode()))
     text = manifest(grid)
-    atomic_write(out / "manifest.csv", lambda f: f.write(text.encode()))
+    atomic_write(out / MANIFEST, lambda f: f.write(text.encode()))
     return len(grid)

@@ -1,7 +1,7 @@
 """The figures: the one matplotlib set-up, a simulated scene's layers (the seed's Figure 1) and the
 pictures of a trained network (confusion matrices, Figure 4; labelled test images, Figure 5)."""
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -101,16 +101,34 @@ def plot_confusion(matrix: np.ndarray, title: str, path: Path) -> Path:
 def plot_sample_grid(
     images: torch.Tensor, labels: torch.Tensor, probabilities: torch.Tensor, title: str, path: Path
 ) -> Path:
-    """Up to 25 images in a 5 x 5 grid, each titled with its predicted class and probability
-    (green when right, red when wrong)."""
-    fig, axes = pyplot().subplots(5, 5, figsize=(10, 10.5), squeeze=False)
+    """Up to 25 images in a 5 x 5 grid, each titled with its true class, the predicted class and
+    that prediction's probability (green when right, red when wrong)."""
+    fig, axes = pyplot().subplots(5, 5, figsize=(10, 11), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
     for k, ax in enumerate(axes.flat[: min(25, len(labels))]):
         p, predicted = probabilities[k].max(0)
         ax.imshow(images[k, 0].numpy(), cmap="gray", origin="lower")
-        colour = "green" if int(predicted) == int(labels[k]) else "red"
-        ax.set_title(f"{CLASS_NAMES[int(predicted)]}\n{float(p):.2f}", fontsize=7, color=colour)
+        right = int(predicted) == int(labels[k])
+        title = f"true {CLASS_NAMES[int(labels[k])]}\npredicted {CLASS_NAMES[int(predicted)]} {float(p):.2f}"
+        ax.set_title(title, fontsize=6.5, color="green" if right else "red")
     fig.suptitle(title)
     fig.tight_layout()
     return save_figure(fig, path, dpi=80)
+
+
+def plot_curves(
+    curves: Mapping[str, Sequence[tuple[int, float]]], ylabel: str, title: str, path: Path
+) -> Path:
+    """One line of (step, value) points per name, e.g. each network's validation accuracy."""
+    fig, ax = pyplot().subplots(figsize=(7, 4.2))
+    for name, points in curves.items():
+        steps, values = zip(*points, strict=True) if points else ((), ())
+        ax.plot(steps, values, marker="o", markersize=3, label=name)
+    ax.set_xlabel("training step")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return save_figure(fig, path, dpi=90)

@@ -11,17 +11,39 @@ import torch
 import torchmetrics
 from mlflow.tracking import MlflowClient
 
+from wakeml.bench.timing import machine_description
 from wakeml.data.datamodule import WakeDataModule
 from wakeml.data.datasets import GridBatches, variant_layer
 from wakeml.data.grid import SPLITS
+from wakeml.data.stored import StoredBatches
 from wakeml.errors import ParameterError, check_choice, check_range
 from wakeml.models.module import WakeClassifier
-from wakeml.reporting.plots import plot_confusion, plot_sample_grid
+from wakeml.reporting.plots import plot_confusion, plot_curves, plot_sample_grid
 from wakeml.reporting.tables import csv_text, markdown_table, write_text
 from wakeml.settings import as_tuple, field_names, reject_unknown
 from wakeml.training.tracking import LoggerConfig, experiment_id
 
 SYMBOLS = {"noise_free": "I", "noisy": "I_n", "denoised": "I_d"}
+
+SEED_TABLE3: dict[tuple[str, str, str], float] = {
+    ("noise_free", "train", "noise_free"): 98.68,
+    ("noise_free", "train", "noisy"): 77.35,
+    ("noise_free", "train", "denoised"): 74.21,
+    ("noise_free", "test", "noise_free"): 96.16,
+    ("noise_free", "test", "noisy"): 75.90,
+    ("noise_free", "test", "denoised"): 73.18,
+    ("noisy", "train", "noisy"): 97.82,
+    ("noisy", "train", "denoised"): 72.24,
+    ("noisy", "test", "noisy"): 92.70,
+    ("noisy", "test", "denoised"): 69.93,
+    ("denoised", "train", "noisy"): 50.21,
+    ("denoised", "train", "denoised"): 99.16,
+    ("denoised", "test", "noisy"): 48.79,
+    ("denoised", "test", "denoised"): 93.59,
+}
+"""The seed's Table 3 [%], (network, split, variant) -> accuracy: the I-, I_n- and I_d-Net
+(trained on the noise-free, noisy and denoised images) on the sets it evaluated; it left out
+the I_n- and I_d-Net on noise-free images, which real radar images never are."""
 
 
 @dataclass(frozen=True)
@@ -97,7 +119,9 @@ def load_network(reference: str, client: MlflowClient, scratch: Path) -> WakeCla
     return model.eval()
 
 
-def evaluate(model: WakeClassifier, dataset: GridBatches, limit: int | None) -> tuple[float, np.ndarray]:
+def evaluate(
+    model: WakeClassifier, dataset: GridBatches | StoredBatches, limit: int | None
+) -> tuple[float, np.ndarray]:
     """Accuracy and confusion matrix of ``model`` over (the first ``limit`` batches of) ``dataset``."""
     classes = model.hparams.classes
     accuracy = torchmetrics.classification.MulticlassAccuracy(classes, average="micro")
@@ -131,16 +155,30 @@ def cross_evaluate(settings: EvaluateConfig, data: WakeDataModule, logger: Logge
                 results[(name, split, variant)] = accuracy
                 if split == "test":
                     matrices[(name, variant)] = matrix
-    table = render_table(results, list(models), settings.splits, settings.variants)
+    table = f"Machine: {machine_description()}\n\nAccuracy [%]:\n\n"
+    table += render_table(results, list(models), settings.splits, settings.variants)
+    table += "\n" + render_distance(results, list(models), settings.splits, settings.variants)
+    table += render_runs(client, settings.networks)
     files = [write_text(out / "table3.md", table), write_text(out / "table3.csv", render_csv(results))]
+    curves = validation_curves(client, settings.networks)
+    if curves:
+        title = "validation accuracy of each network (its own variant)"
+        files.append(plot_curves(curves, "val/acc", title, out / "curves.png"))
     files += [
         plot_confusion(
             matrix, f"{SYMBOLS.get(n, n)}-Net on {SYMBOLS.get(v, v)}", out / f"confusion_{n}_on_{v}.png"
         )
         for (n, v), matrix in matrices.items()
     ]
-    first = next(iter(models))
-    files.append(plot_samples(models[first], data, settings.variants[-1], out / "sample_grid.png"))
+    # The last network trained on a variant, on that variant (I_d-Net on I_d; the seed's Figure 5 is I_n-Net on I_n).
+    own = [n for n in models if n in settings.variants]
+    shown = own[-1] if own else next(iter(models))
+    variant = shown if shown in settings.variants else settings.variants[-1]
+    files.append(
+        plot_samples(
+            models[shown], data, variant, out / "sample_grid.png", f"{SYMBOLS.get(shown, shown)}-Net"
+        )
+    )
     run_id = client.create_run(experiment_id(client, logger.experiment_name), run_name="evaluate").info.run_id
     for (name, split, variant), accuracy in results.items():
         client.log_metric(run_id, f"{split}/acc/{variant}/{name}", accuracy)
@@ -170,22 +208,111 @@ def render_table(
     return "\n".join(markdown_table(header, body)) + "\n"
 
 
+def render_distance(
+    results: dict[tuple[str, str, str], float],
+    names: list[str],
+    splits: tuple[str, ...],
+    variants: tuple[str, ...],
+) -> str:
+    """The seed's Table 3 and this one's distance from it, cell by cell, in points (this - seed)."""
+    header = ["network", *[f"{split} {SYMBOLS.get(v, v)}" for split in splits for v in variants]]
+
+    def cells(name: str, of: Any) -> list[str]:
+        return [
+            "-" if (name, s, v) not in SEED_TABLE3 else of(results[(name, s, v)], SEED_TABLE3[(name, s, v)])
+            for s in splits
+            for v in variants
+        ]
+
+    seed = [[f"{SYMBOLS.get(n, n)}-Net", *cells(n, lambda ours, theirs: f"{theirs:.2f}")] for n in names]
+    distance = [
+        [f"{SYMBOLS.get(n, n)}-Net", *cells(n, lambda ours, theirs: f"{100 * ours - theirs:+.2f}")]
+        for n in names
+    ]
+    return (
+        "\n".join(
+            [
+                "The seed's Table 3 [%] (it did not evaluate the cells marked -):",
+                "",
+                *markdown_table(header, seed),
+                "",
+                "Distance from the seed [points, this table minus the seed's]:",
+                "",
+                *markdown_table(header, distance),
+            ]
+        )
+        + "\n"
+    )
+
+
 def render_csv(results: dict[tuple[str, str, str], float]) -> str:
-    """network, split, variant, accuracy rows."""
-    body = ([name, split, variant, f"{accuracy:.6f}"] for (name, split, variant), accuracy in results.items())
-    return csv_text(["network", "split", "variant", "accuracy"], body)
+    """network, split, variant, accuracy rows, with the seed's accuracy where it has one (else empty)."""
+    body = (
+        [name, split, variant, f"{accuracy:.6f}", _seed_cell((name, split, variant))]
+        for (name, split, variant), accuracy in results.items()
+    )
+    return csv_text(["network", "split", "variant", "accuracy", "seed_accuracy"], body)
+
+
+def _seed_cell(key: tuple[str, str, str]) -> str:
+    return f"{SEED_TABLE3[key] / 100:.4f}" if key in SEED_TABLE3 else ""
+
+
+def render_runs(client: MlflowClient, networks: dict[str, str]) -> str:
+    """The fits behind the networks given by run id: steps, wall time, best ``val/acc``."""
+    rows = []
+    for name, reference in networks.items():
+        if Path(reference).exists():
+            continue
+        try:
+            run = client.get_run(reference)
+            steps = client.get_metric_history(reference, "train/loss")
+            best = client.get_metric_history(reference, "val/acc")
+        except Exception:
+            continue
+        wall_s = ((run.info.end_time or run.info.start_time) - run.info.start_time) / 1000.0
+        rows.append(
+            [
+                f"{SYMBOLS.get(name, name)}-Net",
+                reference,
+                str(max((m.step for m in steps), default=-1) + 1),
+                f"{wall_s / 60:.1f}",
+                f"{100 * max((m.value for m in best), default=float('nan')):.2f}",
+            ]
+        )
+    if not rows:
+        return ""
+    header = ["network", "MLflow run", "steps", "fit wall time [min]", "best val/acc [%]"]
+    caption = "\nThe fits (wall time: the MLflow run's, training, validation and test included):\n\n"
+    return caption + "\n".join(markdown_table(header, rows)) + "\n"
+
+
+def validation_curves(client: MlflowClient, networks: dict[str, str]) -> dict[str, list[tuple[int, float]]]:
+    """``val/acc`` against step of each network given by its MLflow run id (checkpoints have none)."""
+    curves = {}
+    for name, reference in networks.items():
+        if Path(reference).exists():
+            continue
+        try:
+            history = client.get_metric_history(reference, "val/acc")
+        except Exception:  # not a run of this store: load_network has said so already
+            continue
+        if history:
+            curves[f"{SYMBOLS.get(name, name)}-Net"] = sorted((m.step, m.value) for m in history)
+    return curves
 
 
 def plot_samples(
-    model: WakeClassifier, data: WakeDataModule, variant: str, path: Path, count: int = 25
+    model: WakeClassifier, data: WakeDataModule, variant: str, path: Path, network: str = "", count: int = 25
 ) -> Path:
-    """25 random test images with the predicted class and its probability (as the seed's Figure 5)."""
+    """25 random test images with the true class, the predicted one and its probability (as the seed's Figure 5)."""
     test = data.grid.indices("test")
     chosen = [
         test[i] for i in np.random.default_rng(0).choice(len(test), size=min(count, len(test)), replace=False)
     ]
-    images, labels = GridBatches(data.grid, chosen, variant, len(chosen), data.sim, data.config.sim_device)[0]
+    images, labels = data.batches(chosen, variant, len(chosen))[0]
     with torch.no_grad():
         probabilities = model(images).softmax(-1)
-    title = f"{variant} test images: predicted class and probability (green: right)"
+    by = f"{network} on " if network else ""
+    title = f"{by}{variant} test images: true class, predicted class and probability (green: right)"
     return plot_sample_grid(images, labels, probabilities, title, path)

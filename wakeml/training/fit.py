@@ -8,6 +8,7 @@ checkpoint into the same MLflow run, its step count continuing.
 """
 
 import shutil
+import signal
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,16 +21,20 @@ import yaml
 from lightning.pytorch.callbacks import ModelCheckpoint
 from lightning.pytorch.loggers import MLFlowLogger
 from lightning.pytorch.utilities import rank_zero_only
+from mlflow.tracking import MlflowClient
 from omegaconf import DictConfig, OmegaConf
 
 from wakeml.config import compose_config, to_container
 from wakeml.data.datamodule import DataConfig, WakeDataModule
 from wakeml.errors import ParameterError
-from wakeml.io import atomic_write
+from wakeml.io import atomic_write, check_writable
 from wakeml.models.module import WakeClassifier
 from wakeml.reporting.plots import plot_confusion, plot_sample_grid
 from wakeml.simulator import SimConfig
-from wakeml.training.tracking import LoggerConfig, flatten, read_run_id, write_run_id
+from wakeml.training.checkpoints import CheckpointConfig, ResumePoint
+from wakeml.training.projection import WallTimeProjection
+from wakeml.training.quiet import silence_known_messages
+from wakeml.training.tracking import LoggerConfig, experiment_id, flatten, read_run_id, write_run_id
 
 
 def prepare(overrides: list[str]) -> tuple[dict[str, Any], WakeDataModule, WakeClassifier]:
@@ -45,9 +50,13 @@ def prepare(overrides: list[str]) -> tuple[dict[str, Any], WakeDataModule, WakeC
     container = to_container(cfg)
     sim = SimConfig.from_mapping(container["sim"])
     data = WakeDataModule(DataConfig.from_mapping(container["data"]), sim)
+    if data.store is not None:  # the run records what it trains on: the export's settings
+        container["data"], container["sim"] = data.config.to_dict(), data.sim.to_dict()
     LoggerConfig.from_mapping(container["logger"])
+    CheckpointConfig.from_mapping(container.get("checkpoint"))
+    check_writable("out_dir", Path(container["out_dir"]) / container["name"])
     model = build_model(container["model"], data)
-    container["_yaml"] = OmegaConf.to_yaml(cfg)
+    container["_yaml"] = OmegaConf.to_yaml(OmegaConf.create(container))
     return container, data, model
 
 
@@ -62,6 +71,20 @@ def build_model(values: dict[str, Any], data: WakeDataModule) -> WakeClassifier:
         )
     except TypeError as error:
         raise ParameterError(f"model: {error}") from None
+
+
+class Interrupted(Exception):
+    """A fit stopped by a signal after saving ``last.ckpt``; its MLflow run is KILLED.
+
+    Attributes:
+        signal_name: ``"SIGTERM"`` or ``"SIGINT"``.
+        exit_status: the shell's status for that signal (143 or 130).
+    """
+
+    def __init__(self, signal_name: str):
+        super().__init__(f"fit stopped by {signal_name}")
+        self.signal_name = signal_name
+        self.exit_status = 128 + int(getattr(signal, signal_name))
 
 
 @dataclass(frozen=True)
@@ -114,6 +137,7 @@ def fit(
         tags: MLflow tags of a new run (e.g. ``mlflow.parentRunId`` to nest it under a study).
     """
     cfg, data, model = prepared
+    silence_known_messages()
     L.seed_everything(int(cfg["seed"]), workers=True)
     out = Path(cfg["out_dir"]) / cfg["name"]
     checkpoints = out / "checkpoints"
@@ -126,6 +150,8 @@ def fit(
             raise ParameterError(f"ckpt_path=last: no checkpoint to resume at {ckpt_path}")
     tracking = LoggerConfig.from_mapping(cfg["logger"])
     tracking_uri = tracking.uri
+    if rank_zero_only.rank == 0:  # created (and tagged for the UI) here rather than by the logger
+        experiment_id(MlflowClient(tracking_uri=tracking_uri), tracking.experiment_name)
     logger = MLFlowLogger(
         experiment_name=tracking.experiment_name,
         tracking_uri=tracking_uri,
@@ -143,17 +169,28 @@ def fit(
         atomic_write(out / "config.yaml", lambda f: f.write(text.encode()))
         logger.experiment.log_artifact(logger.run_id, str(out / "config.yaml"))
     best = ModelCheckpoint(
-        dirpath=checkpoints,
-        filename="best",
-        monitor="val/acc",
-        mode="max",
-        # A link when last and best are the same step: a checkpoint is ~0.5 GB.
-        save_last="link",
-        auto_insert_metric_name=False,
+        dirpath=checkpoints, filename="best", monitor="val/acc", mode="max", auto_insert_metric_name=False
     )
+    resume = ResumePoint(checkpoints, CheckpointConfig.from_mapping(cfg.get("checkpoint")).every_minutes)
     trainer_cfg = {k: v for k, v in cfg["trainer"].items() if v is not None}
-    trainer = L.Trainer(**trainer_cfg, logger=logger, callbacks=[best, *callbacks], default_root_dir=out)
-    trainer.fit(model, datamodule=data, ckpt_path=ckpt_path)
+    trainer = L.Trainer(
+        **trainer_cfg,
+        logger=logger,
+        callbacks=[best, resume, WallTimeProjection(), *callbacks],
+        default_root_dir=out,
+    )
+    try:
+        trainer.fit(model, datamodule=data, ckpt_path=ckpt_path)
+    except (SystemExit, KeyboardInterrupt):
+        if resume.stopped_by is None:
+            raise
+        if zero:  # Lightning marked the run FAILED; it was stopped, and can go on
+            logger.experiment.set_terminated(logger.run_id, "KILLED")
+            print(
+                f"stopped by {resume.stopped_by} at step {trainer.global_step}: checkpoint {resume.path}; "
+                f"continue with: python -m wakeml fit <the same overrides> ckpt_path=last"
+            )
+        raise Interrupted(resume.stopped_by) from None
     if best.best_model_path and cfg["keep_checkpoints"] and zero:
         logger.experiment.log_artifact(logger.run_id, best.best_model_path)
     if cfg["test"]:
@@ -188,7 +225,7 @@ def log_test_pictures(model: WakeClassifier, data: WakeDataModule, logger: MLFlo
     with torch.no_grad():
         probabilities = model(images.to(model.device)).softmax(-1).cpu()
     chosen = np.random.default_rng(0).choice(len(labels), size=min(25, len(labels)), replace=False)
-    title = f"{model.hparams.test_variants[0]} test images: predicted class and probability"
+    title = f"{model.hparams.test_variants[0]} test images: true class, predicted class and probability"
     path = plot_sample_grid(
         images[chosen], labels[chosen], probabilities[chosen], title, out / "sample_grid.png"
     )

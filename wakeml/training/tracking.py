@@ -44,10 +44,21 @@ class LoggerConfig:
         return self.tracking_uri or default_tracking_uri()
 
 
+EXPERIMENT_KIND_TAG = "mlflow.experimentKind"
+EXPERIMENT_KIND = "custom_model_development"
+"""The MLflow UI (3.x) opens an experiment of this kind on its runs table and charts, where an
+untagged one may open on the GenAI tracing onboarding page."""
+
+
 def experiment_id(client: MlflowClient, name: str) -> str:
-    """The id of MLflow experiment ``name``, created if there is none."""
+    """The id of MLflow experiment ``name``, created if there is none, tagged as model training
+    (``EXPERIMENT_KIND``) unless it already has a kind."""
     found = client.get_experiment_by_name(name)
-    return found.experiment_id if found else client.create_experiment(name)
+    if found is None:
+        return client.create_experiment(name, tags={EXPERIMENT_KIND_TAG: EXPERIMENT_KIND})
+    if EXPERIMENT_KIND_TAG not in found.tags:
+        client.set_experiment_tag(found.experiment_id, EXPERIMENT_KIND_TAG, EXPERIMENT_KIND)
+    return found.experiment_id
 
 
 def flatten(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:

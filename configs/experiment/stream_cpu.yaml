@@ -1,12 +1,12 @@
 # @package _global_
-# A reduced protocol that a 2-core CPU finishes in under an hour for all three networks
-# (scripts/paper_cpu.sh trains them and cross-evaluates): the fast preset on a 480 m
-# scene imaged at 113 px, one incidence (20 deg) and wind (3 m/s), streamed training,
-# 1,200 steps of batch 32 (38,400 fresh scenes), validation every 200 steps on 8 batches,
-# test on 16 batches of every variant. The network is chosen by data.variant.
+# Streamed training at a CPU's size, which the training bench times (python -m wakeml bench
+# sections=[training]): the fast preset on a 480 m scene imaged at 113 px, one incidence
+# (20 deg) and wind (3 m/s), 1,200 steps of batch 32 (38,400 fresh scenes), validation every
+# 200 steps on 8 batches, test on 16 batches of every variant. Too short to learn the task
+# (it ended at 9-23 %): the CPU protocol that learns is experiment=table3_cpu.
 defaults:
   - override /data: stream
-name: paper_cpu_${data.variant}
+name: stream_cpu_${data.variant}
 sim:
   fidelity: fast
   compile: true      # an hour of streaming: seconds of compilation once pay for themselves

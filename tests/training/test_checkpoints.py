@@ -1,0 +1,128 @@
+"""``ResumePoint`` and ``WallTimeProjection`` on a tiny module: checkpoints on time, at the end, a
+whole file (never a link), and the projection said once the first steps are timed."""
+
+from pathlib import Path
+
+import lightning as L
+import pytest
+import torch
+from torch import nn
+from torch.utils.data import DataLoader, TensorDataset
+
+from wakeml.errors import ParameterError
+from wakeml.training.checkpoints import CheckpointConfig, ResumePoint
+from wakeml.training.projection import ADVICE, WallTimeProjection, format_duration
+
+
+class Tiny(L.LightningModule):
+    def __init__(self):
+        super().__init__()
+        self.layer = nn.Linear(4, 2)
+
+    def training_step(self, batch, batch_idx):
+        x, y = batch
+        return nn.functional.cross_entropy(self.layer(x), y)
+
+    def validation_step(self, batch, batch_idx):
+        x, y = batch
+        self.log("val/acc", (self.layer(x).argmax(-1) == y).float().mean())
+
+    def configure_optimizers(self):
+        return torch.optim.SGD(self.parameters(), lr=0.1)
+
+
+def _loader() -> DataLoader:
+    generator = torch.Generator().manual_seed(0)
+    return DataLoader(
+        TensorDataset(torch.randn(64, 4, generator=generator), torch.arange(64) % 2), batch_size=8
+    )
+
+
+def _trainer(callbacks, **kwargs) -> L.Trainer:
+    options = {"max_steps": 6, "logger": False, "enable_progress_bar": False, "enable_model_summary": False}
+    return L.Trainer(**{**options, **kwargs}, callbacks=callbacks, enable_checkpointing=False)
+
+
+def _saved_step(path: Path) -> int:
+    return int(torch.load(path, map_location="cpu", weights_only=False)["global_step"])
+
+
+def test_a_checkpoint_is_written_on_time_before_any_validation(tmp_path, monkeypatch):
+    saves: list[int] = []
+    resume = ResumePoint(tmp_path, every_minutes=0.0)  # due after every batch
+    original = resume.save
+    monkeypatch.setattr(
+        resume, "save", lambda trainer: (saves.append(trainer.global_step), original(trainer))
+    )
+    _trainer([resume], limit_val_batches=0).fit(Tiny(), _loader())
+    assert saves[:3] == [1, 2, 3] and saves[-1] == 6
+    assert (tmp_path / "last.ckpt").is_file() and not (tmp_path / "last.ckpt").is_symlink()
+    assert _saved_step(tmp_path / "last.ckpt") == 6 and not list(tmp_path.glob(".*partial"))
+
+
+def test_without_a_time_interval_last_is_written_at_validation_and_at_the_end(tmp_path, monkeypatch):
+    saves: list[int] = []
+    resume = ResumePoint(tmp_path, every_minutes=None)
+    original = resume.save
+    monkeypatch.setattr(
+        resume, "save", lambda trainer: (saves.append(trainer.global_step), original(trainer))
+    )
+    _trainer([resume], val_check_interval=4, max_steps=6, max_epochs=1).fit(Tiny(), _loader(), _loader())
+    assert saves == [4, 6]
+
+
+def test_last_holds_the_last_step_even_when_best_is_older(tmp_path):
+    best = L.pytorch.callbacks.ModelCheckpoint(
+        dirpath=tmp_path, filename="best", monitor="val/acc", mode="max"
+    )
+    resume = ResumePoint(tmp_path)
+    trainer = L.Trainer(
+        max_steps=16, val_check_interval=2, logger=False, enable_progress_bar=False, callbacks=[best, resume]
+    )
+    trainer.fit(Tiny(), _loader(), _loader())
+    assert _saved_step(tmp_path / "last.ckpt") == 16
+    assert not (tmp_path / "last.ckpt").is_symlink()
+
+
+def test_the_checkpoint_interval_is_checked():
+    assert CheckpointConfig.from_mapping({"every_minutes": 5}).every_minutes == 5
+    with pytest.raises(ParameterError, match=r"checkpoint\.every_minutes = -1 is outside its valid range"):
+        CheckpointConfig.from_mapping({"every_minutes": -1})
+    with pytest.raises(ParameterError, match="checkpoint"):
+        CheckpointConfig.from_mapping({"every_minute": 5})
+
+
+def test_the_projection_is_printed_and_logged_once_the_first_steps_are_timed(tmp_path, capsys):
+    projection = WallTimeProjection(min_steps=2, min_seconds=1e9)
+    logger = L.pytorch.loggers.CSVLogger(tmp_path)
+    _trainer([projection], max_steps=6, logger=logger, limit_val_batches=0).fit(Tiny(), _loader())
+    out = capsys.readouterr().out
+    assert "projected wall time:" in out and "for 6 steps at" in out and ADVICE not in out
+    assert projection.step_s is not None and projection.step_s > 0
+    metrics = (Path(logger.log_dir) / "metrics.csv").read_text()
+    assert "time/projected_h" in metrics and "time/step_s" in metrics
+
+
+def test_a_run_of_more_than_a_day_points_to_the_cpu_protocol(capsys, monkeypatch):
+    clock = iter(range(0, 10**9, 100_000))  # every reading of the clock 100,000 s later
+    monkeypatch.setattr("wakeml.training.projection.monotonic", lambda: float(next(clock)))
+    _trainer([WallTimeProjection(min_steps=1)], limit_val_batches=0).fit(Tiny(), _loader())
+    assert ADVICE in capsys.readouterr().out
+
+
+def test_the_projection_names_the_time_limit(capsys, monkeypatch):
+    clock = iter(range(0, 10**9, 100_000))
+    monkeypatch.setattr("wakeml.training.projection.monotonic", lambda: float(next(clock)))
+    _trainer([WallTimeProjection(min_steps=1)], max_time="00:00:00:10", limit_val_batches=0).fit(
+        Tiny(), _loader()
+    )
+    out = capsys.readouterr().out
+    assert "projected wall time:" in out and "trainer.max_time stops it after 10 s of training" in out
+    assert ADVICE not in out  # the limit ends it within the day
+
+
+@pytest.mark.parametrize(
+    ("seconds", "text"), [(42, "42 s"), (725, "12 min 5 s"), (16800, "4 h 40 min"), (273600, "3 d 4 h")]
+)
+def test_durations_read_as_people_say_them(seconds, text):
+    assert format_duration(seconds) == text
