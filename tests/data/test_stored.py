@@ -84,6 +84,17 @@ def test_a_fit_on_stored_data_is_sized_and_logged_as_the_export(export):
 def test_a_part_of_the_export_can_be_selected(export):
     data = _data(export, ships=("hsc_ii",), incidences=(20.0,), wind_speeds=(3.0,), limit=5)
     assert len(data.grid) == 5 and {data.grid[i].ship for i in range(5)} == {"hsc_ii"}
+    narrowed = _data(export, limit=7)  # one key set: the others stay the export's
+    assert len(narrowed.grid) == 7 and narrowed.config.ships == ("hsc_ii", "fishing_ii")
+    assert narrowed.config.incidences == (20.0,)
+
+
+def test_an_export_made_with_other_settings_is_not_written_into(export, capsys):
+    other = ["sim.scene_size_m=240", "sim.grid_size=96", "sim.output_size=49", *SELECTION, f"out={export}"]
+    assert main(["export", *other, "export.limit=2"]) == 2
+    assert "holds an export made with other sim settings" in capsys.readouterr().err
+    assert main(["export", *SMALL, *SELECTION[:1], f"out={export}", "export.limit=2"]) == 2
+    assert "holds an export made with other data settings" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
@@ -93,6 +104,7 @@ def test_a_part_of_the_export_can_be_selected(export):
         ({"root": "???"}, "data.root: data=stored reads an export; give its folder"),
         ({"variant": "noisy"}, "'noisy' was not exported to"),
         ({"ships": ("tanker_i",)}, "selected scenes are not in its manifest"),
+        ({"num_workers": 2}, "data=stored serves batches from memory"),
     ],
 )
 def test_stored_data_errors_name_the_key(export, values, message):

@@ -1,6 +1,7 @@
 """``ResumePoint`` and ``WallTimeProjection`` on a tiny module: checkpoints on time, at the end, a
 whole file (never a link), and the projection said once the first steps are timed."""
 
+import signal
 from pathlib import Path
 
 import lightning as L
@@ -40,7 +41,7 @@ def _loader() -> DataLoader:
 
 def _trainer(callbacks, **kwargs) -> L.Trainer:
     options = {"max_steps": 6, "logger": False, "enable_progress_bar": False, "enable_model_summary": False}
-    return L.Trainer(**{**options, **kwargs}, callbacks=callbacks, enable_checkpointing=False)
+    return L.Trainer(**{**options, **kwargs}, callbacks=callbacks)
 
 
 def _saved_step(path: Path) -> int:
@@ -71,6 +72,11 @@ def test_without_a_time_interval_last_is_written_at_validation_and_at_the_end(tm
     assert saves == [4, 6]
 
 
+class Worsening(Tiny):
+    def validation_step(self, batch, batch_idx):
+        self.log("val/acc", -float(self.global_step))  # every validation worse: the first stays best
+
+
 def test_last_holds_the_last_step_even_when_best_is_older(tmp_path):
     best = L.pytorch.callbacks.ModelCheckpoint(
         dirpath=tmp_path, filename="best", monitor="val/acc", mode="max"
@@ -79,9 +85,52 @@ def test_last_holds_the_last_step_even_when_best_is_older(tmp_path):
     trainer = L.Trainer(
         max_steps=16, val_check_interval=2, logger=False, enable_progress_bar=False, callbacks=[best, resume]
     )
-    trainer.fit(Tiny(), _loader(), _loader())
-    assert _saved_step(tmp_path / "last.ckpt") == 16
+    trainer.fit(Worsening(), _loader(), _loader())
+    assert _saved_step(tmp_path / "best.ckpt") == 2 and _saved_step(tmp_path / "last.ckpt") == 16
     assert not (tmp_path / "last.ckpt").is_symlink()
+    # Kept by Lightning with the checkpoint callbacks, in the order given (fit gives it after the best's).
+    assert trainer.callbacks.index(resume) > trainer.callbacks.index(best)
+    state = torch.load(tmp_path / "last.ckpt", map_location="cpu", weights_only=False)["callbacks"]
+    (best_state,) = [v for k, v in state.items() if k.startswith("ModelCheckpoint")]
+    assert (
+        best_state["best_model_path"].endswith("best.ckpt") and float(best_state["best_model_score"]) == -2.0
+    )
+
+
+class Interrupting(Tiny):
+    """At step 3 asks to stop, as a first Ctrl+C does, or raises mid-step, as a second one does."""
+
+    def __init__(self, resume: ResumePoint, mid_step: bool):
+        super().__init__()
+        self.resume, self.mid_step = resume, mid_step
+
+    def training_step(self, batch, batch_idx):
+        if self.global_step == 3:
+            if self.mid_step:
+                raise KeyboardInterrupt
+            self.resume._on_sigint(2, None)
+        return super().training_step(batch, batch_idx)
+
+
+@pytest.mark.parametrize("mid_step", [False, True])
+def test_a_first_ctrl_c_saves_at_the_batch_end_and_a_second_saves_nothing(tmp_path, mid_step):
+    resume = ResumePoint(tmp_path, every_minutes=None)
+    with pytest.raises(SystemExit):  # Lightning turns a KeyboardInterrupt into exit status 1
+        _trainer([resume], max_steps=20, limit_val_batches=0).fit(Interrupting(resume, mid_step), _loader())
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    if mid_step:
+        assert resume.stopped_by is None and not (tmp_path / "last.ckpt").exists()
+    else:
+        assert resume.stopped_by == "SIGINT" and _saved_step(tmp_path / "last.ckpt") == 4
+
+
+def test_nothing_is_saved_by_a_stop_outside_training(tmp_path):
+    resume = ResumePoint(tmp_path)
+    trainer = _trainer([resume], max_steps=2, limit_val_batches=0)
+    trainer.fit(Tiny(), _loader())
+    before = (tmp_path / "last.ckpt").stat().st_mtime_ns
+    resume.on_exception(trainer, trainer.lightning_module, KeyboardInterrupt())  # e.g. while testing
+    assert resume.stopped_by is None and (tmp_path / "last.ckpt").stat().st_mtime_ns == before
 
 
 def test_the_checkpoint_interval_is_checked():

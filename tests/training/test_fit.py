@@ -12,7 +12,7 @@ import torch
 from mlflow.tracking import MlflowClient
 
 from wakeml.cli import main
-from wakeml.config import config_dir
+from wakeml.config import compose_config, config_dir
 from wakeml.training.fit import prepare
 from wakeml.training.tracking import RUN_ID_FILE
 
@@ -109,7 +109,14 @@ def test_a_fit_stopped_by_a_signal_saves_a_checkpoint_ends_killed_and_continues(
     command = [sys.executable, "-m", "wakeml", "fit", *overrides, "trainer.max_steps=200"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     process = subprocess.Popen(
-        command, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        command,
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        # A background job (CI, nohup) starts with SIGINT ignored, which the child would inherit.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     lines = []
     assert process.stdout is not None
@@ -142,6 +149,10 @@ EXPERIMENTS = sorted(path.stem for path in (config_dir() / "experiment").glob("*
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_every_experiment_runs_one_step(tmp_path, monkeypatch, experiment):
     monkeypatch.chdir(tmp_path)
+    if compose_config("fit", [f"experiment={experiment}"]).data.source == "stored":
+        # Its data are an export: a small one where the experiment looks for it.
+        root = compose_config("fit", [f"experiment={experiment}"]).data.root
+        assert main(["export", *QUICK, "export.limit=48", "export.batch_size=16", f"out={root}"]) == 0
     overrides = [
         f"experiment={experiment}",
         *QUICK,

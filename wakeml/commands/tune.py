@@ -16,7 +16,9 @@ def run(overrides: list[str]) -> int:
     logger = LoggerConfig.from_mapping(cfg["logger"])
     try:
         result = run_study(settings, overrides, cfg["name"], Path(cfg["out_dir"]), logger)
-    except Interrupted as stop:  # Optuna has failed the running trial: the same command reruns it
+    except (
+        Interrupted
+    ) as stop:  # Optuna marks the running trial failed; the same command goes on with new ones
         print(f"tune stopped by {stop.signal_name}; the same command continues the study")
         return stop.exit_status
     print(

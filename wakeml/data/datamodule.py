@@ -35,7 +35,7 @@ class DataConfig:
         batch_size, num_workers: of every loader.
         seed, split_seed: of the grid's scenes and of its split.
         ships, incidences, wind_speeds, limit: a sub-grid (``None`` keeps everything; for
-            ``stored``, all ``None`` keeps the export's own selection).
+            ``stored``, the export's own value of that key).
         stream: how the stream draws (``data.stream.mode``, ``wind_speed``, ``incidence``,
             ``scenes_per_wake``; the last also groups the grid's train batches).
         stream_seed: the stream's base seed (``data.stream.seed``).
@@ -75,6 +75,11 @@ class DataConfig:
             raise ParameterError(
                 f"data.batch_size = {self.batch_size} and data.num_workers = {self.num_workers} must be >= 1 and >= 0"
             )
+        if self.source == "stored" and self.num_workers > 0:
+            raise ParameterError(
+                f"data.num_workers = {self.num_workers}: data=stored serves batches from memory in the main "
+                "process (each worker would decode its own copy); set data.num_workers=0"
+            )
         if self.sim_device != "cpu" and self.num_workers > 0:
             raise ParameterError(
                 f"data.sim_device = {self.sim_device!r} simulates in the main process: set data.num_workers=0"
@@ -106,27 +111,19 @@ class DataConfig:
         """The sub-grid these settings select."""
         return GridSelection(self.ships, self.incidences, self.wind_speeds, self.limit)
 
-    @property
-    def selects(self) -> bool:
-        """Whether any sub-grid key is set."""
-        return any(v is not None for v in (self.ships, self.incidences, self.wind_speeds, self.limit))
-
 
 def stored_settings(config: DataConfig) -> tuple[DataConfig, SimConfig]:
     """For ``data=stored``: ``config`` with the export's seeds (and its selection, unless one is
     set), and the simulator settings the export was made with (which size the network)."""
     record = read_export_record(Path(config.root or ""))
     exported = DataConfig.from_mapping(record["data"])
-    chosen = config.selection if config.selects else exported.selection
-    settings = dataclasses.replace(
-        config,
-        seed=exported.seed,
-        split_seed=exported.split_seed,
-        ships=chosen.ships,
-        incidences=chosen.incidences,
-        wind_speeds=chosen.wind_speeds,
-        limit=chosen.limit,
-    )
+    # Key by key: a key set here narrows that axis; the others stay the export's.
+    keys = ("ships", "incidences", "wind_speeds", "limit")
+    chosen = {
+        key: getattr(config, key) if getattr(config, key) is not None else getattr(exported, key)
+        for key in keys
+    }
+    settings = dataclasses.replace(config, seed=exported.seed, split_seed=exported.split_seed, **chosen)
     return settings, SimConfig.from_mapping(record["sim"])
 
 

@@ -56,6 +56,36 @@ class ExportConfig:
         return cls(**values)
 
 
+def refuse_other_settings(out: Path, record: dict[str, Any]) -> None:
+    """A folder that holds an export made with other settings is not written into: its images,
+    skipped by name, would be mixed with the new ones under a record of the new settings.
+
+    Raises:
+        ParameterError: naming what differs.
+    """
+    path = out / EXPORT_RECORD
+    if not path.is_file():
+        return
+    before = json.loads(path.read_text())
+
+    def images_depend_on(values: dict[str, Any]) -> dict[str, Any]:
+        # The scenes' axes and seeds, through JSON so that tuples and lists compare alike; the
+        # limit may grow or shrink (the same scenes, more or fewer of them).
+        keys = ("ships", "incidences", "wind_speeds", "seed", "split_seed")
+        return json.loads(json.dumps({key: values.get(key) for key in keys}))
+
+    differing = []
+    if images_depend_on(record["data"]) != images_depend_on(before.get("data", {})):
+        differing.append("data")
+    if json.loads(json.dumps(record["sim"])) != before.get("sim"):
+        differing.append("sim")
+    if differing:
+        raise ParameterError(
+            f"out = {str(out)!r} holds an export made with other {' and '.join(differing)} settings "
+            f"({EXPORT_RECORD}); export into a new folder, or give the same settings to finish it"
+        )
+
+
 def manifest(grid: SynthWakeGrid) -> str:
     """``manifest.csv``: one row per scene of ``grid``, ``MANIFEST_COLUMNS`` in order."""
     buffer = io.StringIO()
@@ -88,6 +118,8 @@ def export_grid(settings: ExportConfig, data: DataConfig, sim: SimConfig, out: P
     """
     selected = data if settings.limit is None else replace(data, limit=settings.limit)
     grid = SynthWakeGrid(selected.selection, seed=data.seed, split_seed=data.split_seed)
+    record = {"data": selected.to_dict(), "sim": sim.to_dict(), "variants": list(settings.variants)}
+    refuse_other_settings(out, record)
     out.mkdir(parents=True, exist_ok=True)
     for stale in out.rglob(".*.tmp"):  # left by a process that was killed mid-write
         stale.unlink()
@@ -112,7 +144,6 @@ def export_grid(settings: ExportConfig, data: DataConfig, sim: SimConfig, out: P
                             image_path(out, variant, index, scenes[k].ship), images[layer][row].cpu().numpy()
                         )
             progress.update(len(positions))
-    record = {"data": selected.to_dict(), "sim": sim.to_dict(), "variants": list(variants)}
     atomic_write(out / EXPORT_RECORD, lambda f: f.write(json.dumps(record, indent=2).encode()))
     text = manifest(grid)
     atomic_write(out / MANIFEST, lambda f: f.write(text.encode()))

@@ -18,6 +18,7 @@ from types import FrameType
 from typing import Any
 
 import lightning as L
+from lightning.pytorch.callbacks import Checkpoint
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 
 from wakeml.errors import check_range
@@ -49,8 +50,16 @@ class CheckpointConfig:
         return cls(**values)
 
 
-class ResumePoint(L.Callback):
+class StopAtBatchEnd(KeyboardInterrupt):
+    """The stop a first Ctrl+C asks for, raised at the end of a training batch."""
+
+
+class ResumePoint(Checkpoint):
     """Keeps ``folder/last.ckpt`` resumable (see the module's docstring).
+
+    A ``Checkpoint`` subclass: Lightning moves checkpoint callbacks after all others, in the
+    order given, so given after the ``ModelCheckpoint`` of the best weights (as ``fit`` does)
+    it saves a state that records this validation's best score.
 
     Args:
         folder: the checkpoints' folder.
@@ -64,6 +73,7 @@ class ResumePoint(L.Callback):
         self.folder, self.every_minutes = Path(folder), every_minutes
         self.stopped_by: str | None = None
         self._last_save = time.monotonic()
+        self._training = False
         self._interrupt_requested = False
         self._previous_sigint: Any = None
 
@@ -72,10 +82,19 @@ class ResumePoint(L.Callback):
         """Where the checkpoint goes."""
         return self.folder / LAST
 
+    @property
+    def interrupt_requested(self) -> bool:
+        """Whether a Ctrl+C asked the fit to stop."""
+        return self._interrupt_requested
+
     def save(self, trainer: L.Trainer) -> None:
-        """Write ``last.ckpt`` atomically: a reader (or a kill mid-write) never sees half a file."""
+        """Write ``last.ckpt`` atomically: a reader (or a kill mid-write) never sees half a file.
+
+        Every rank calls it (saving synchronises them); rank 0 writes.
+        """
         self.folder.mkdir(parents=True, exist_ok=True)
-        partial = self.folder / f".{LAST}.partial"
+        partial = self.folder / f".{LAST}.{os.getpid()}.partial"
+        partial.unlink(missing_ok=True)  # never write through a link left there
         trainer.save_checkpoint(partial, weights_only=False)  # the whole state: resumable
         if trainer.is_global_zero:
             os.replace(partial, self.path)
@@ -83,18 +102,21 @@ class ResumePoint(L.Callback):
 
     # -------------------------------------------------------------- signals
     def _on_sigint(self, signum: int, frame: FrameType | None) -> None:
-        if self._interrupt_requested:  # a second Ctrl+C: stop now
+        if self._interrupt_requested:  # a second Ctrl+C: stop now, saving nothing
             raise KeyboardInterrupt
         self._interrupt_requested = True
         print("\nCtrl+C: stopping after this batch and saving a checkpoint (press again to stop at once)")
 
     def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._last_save = time.monotonic()
-        if trainer.is_global_zero and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        self._training = True
+        # On every rank: a terminal's Ctrl+C reaches them all, and they stop at the same batch.
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             self._previous_sigint = signal.signal(signal.SIGINT, self._on_sigint)
 
     def on_train_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self.save(trainer)
+        self._training = False
         self._restore_sigint()
 
     def _restore_sigint(self) -> None:
@@ -106,24 +128,27 @@ class ResumePoint(L.Callback):
     def on_train_batch_end(
         self, trainer: L.Trainer, pl_module: L.LightningModule, outputs: Any, batch: Any, batch_idx: int
     ) -> None:
-        if self._interrupt_requested:
-            # At the end of a batch, as Lightning stops for SIGTERM: weights and optimiser agree.
-            raise KeyboardInterrupt
-        if self.every_minutes is not None and time.monotonic() - self._last_save >= 60.0 * self.every_minutes:
+        # Decided together (any rank's Ctrl+C; rank 0's clock), so that all ranks save at one step.
+        if trainer.strategy.reduce_boolean_decision(self._interrupt_requested, all=False):
+            raise StopAtBatchEnd  # at the end of a batch, as Lightning stops for SIGTERM
+        due = (
+            self.every_minutes is not None and time.monotonic() - self._last_save >= 60.0 * self.every_minutes
+        )
+        if trainer.strategy.broadcast(due, src=0):
             self.save(trainer)
 
     def on_validation_end(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
-        if trainer.state.fn == "fit" and not trainer.sanity_checking:
+        if self._training and not trainer.sanity_checking:
             self.save(trainer)
 
     def on_exception(
         self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException
     ) -> None:
+        # Only a stop at the end of a training batch leaves weights, optimiser and loops agreeing:
+        # not a second Ctrl+C mid-step, nor a stop while testing or restoring a checkpoint.
+        consistent = isinstance(exception, SIGTERMException | StopAtBatchEnd) and self._training
+        if consistent:
+            self.stopped_by = "SIGTERM" if isinstance(exception, SIGTERMException) else "SIGINT"
+            self.save(trainer)
+        self._training = False
         self._restore_sigint()
-        if isinstance(exception, SIGTERMException):
-            self.stopped_by = "SIGTERM"
-        elif isinstance(exception, KeyboardInterrupt):
-            self.stopped_by = "SIGINT"
-        else:
-            return
-        self.save(trainer)

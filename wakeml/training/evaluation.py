@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import torch
 import torchmetrics
+from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
 
 from wakeml.bench.timing import machine_description
@@ -268,7 +269,7 @@ def render_runs(client: MlflowClient, networks: dict[str, str]) -> str:
             run = client.get_run(reference)
             steps = client.get_metric_history(reference, "train/loss")
             best = client.get_metric_history(reference, "val/acc")
-        except Exception:
+        except MlflowException:  # not a run of this store: load_network has said so already
             continue
         wall_s = ((run.info.end_time or run.info.start_time) - run.info.start_time) / 1000.0
         rows.append(
@@ -282,8 +283,17 @@ def render_runs(client: MlflowClient, networks: dict[str, str]) -> str:
         )
     if not rows:
         return ""
-    header = ["network", "MLflow run", "steps", "fit wall time [min]", "best val/acc [%]"]
-    caption = "\nThe fits (wall time: the MLflow run's, training, validation and test included):\n\n"
+    header = [
+        "network",
+        "MLflow run",
+        "steps (to the logging interval)",
+        "fit wall time [min]",
+        "best val/acc [%]",
+    ]
+    caption = (
+        "\nThe fits (wall time: their MLflow run's, from start to end, training, validation and test "
+        "included, and any pause between a stop and its resume):\n\n"
+    )
     return caption + "\n".join(markdown_table(header, rows)) + "\n"
 
 
@@ -295,7 +305,7 @@ def validation_curves(client: MlflowClient, networks: dict[str, str]) -> dict[st
             continue
         try:
             history = client.get_metric_history(reference, "val/acc")
-        except Exception:  # not a run of this store: load_network has said so already
+        except MlflowException:  # not a run of this store: load_network has said so already
             continue
         if history:
             curves[f"{SYMBOLS.get(name, name)}-Net"] = sorted((m.step, m.value) for m in history)

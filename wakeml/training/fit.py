@@ -184,13 +184,10 @@ def fit(
     except (SystemExit, KeyboardInterrupt):
         if resume.stopped_by is None:
             raise
-        if zero:  # Lightning marked the run FAILED; it was stopped, and can go on
-            logger.experiment.set_terminated(logger.run_id, "KILLED")
-            print(
-                f"stopped by {resume.stopped_by} at step {trainer.global_step}: checkpoint {resume.path}; "
-                f"continue with: python -m wakeml fit <the same overrides> ckpt_path=last"
-            )
-        raise Interrupted(resume.stopped_by) from None
+        stopped(logger, resume, trainer.global_step, zero)
+    if resume.interrupt_requested:  # a Ctrl+C in the last batch or validation: last.ckpt is written
+        resume.stopped_by = "SIGINT"
+        stopped(logger, resume, trainer.global_step, zero)
     if best.best_model_path and cfg["keep_checkpoints"] and zero:
         logger.experiment.log_artifact(logger.run_id, best.best_model_path)
     if cfg["test"]:
@@ -209,6 +206,17 @@ def fit(
         best_checkpoint=(best.best_model_path or None) if cfg["keep_checkpoints"] else None,
         global_step=trainer.global_step,
     )
+
+
+def stopped(logger: MLFlowLogger, resume: ResumePoint, step: int, zero: bool) -> None:
+    """End a fit that a signal stopped: its run KILLED (Lightning marked it FAILED), how to go on."""
+    if zero:
+        logger.experiment.set_terminated(logger.run_id, "KILLED")
+        print(
+            f"stopped by {resume.stopped_by} at step {step}: checkpoint {resume.path}; "
+            f"continue with: python -m wakeml fit <the same overrides> ckpt_path=last"
+        )
+    raise Interrupted(resume.stopped_by or "SIGINT") from None
 
 
 def log_test_pictures(model: WakeClassifier, data: WakeDataModule, logger: MLFlowLogger, out: Path) -> None:
