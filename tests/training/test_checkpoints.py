@@ -156,7 +156,11 @@ def test_a_run_of_more_than_a_day_points_to_the_cpu_protocol(capsys, monkeypatch
     clock = iter(range(0, 10**9, 100_000))  # every reading of the clock 100,000 s later
     monkeypatch.setattr("wakeml.training.projection.monotonic", lambda: float(next(clock)))
     _trainer([WallTimeProjection(min_steps=1)], limit_val_batches=0).fit(Tiny(), _loader())
-    assert ADVICE in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert ADVICE in out
+    # A first step past a minute is projected at once, then refined from the next.
+    lines = [line for line in out.splitlines() if line.startswith("projected wall time")]
+    assert "from the first step" in lines[0] and "from the first step" not in lines[1]
 
 
 def test_the_projection_names_the_time_limit(capsys, monkeypatch):

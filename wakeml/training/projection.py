@@ -4,6 +4,8 @@ A user who starts the seed's protocol on a CPU should learn within minutes that 
 for days, not find out after one. ``WallTimeProjection`` times the training steps after the
 first (which pays for start-up), projects the whole run from them, prints and logs it
 (``time/step_s``, ``time/projected_h``), and again once the first validation has been timed.
+A first step that alone takes ``min_seconds`` gives a first projection at once (an upper
+bound, start-up included), refined from the following steps.
 """
 
 import math
@@ -66,6 +68,11 @@ class WallTimeProjection(L.Callback):
         self._start_time: float | None = None
         self._validation_start: float | None = None
         self._sanity_start = 0.0
+        self._train_start = monotonic()
+        self._from_first_step = False
+
+    def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
+        self._train_start = monotonic()
 
     def on_sanity_check_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         self._sanity_start = monotonic()
@@ -82,12 +89,16 @@ class WallTimeProjection(L.Callback):
         now, step = monotonic(), trainer.global_step
         if self._start_time is None:  # the first step of this process pays for start-up
             self._start_time, self._start_step = now, step
+            if now - self._train_start >= self.min_seconds:
+                # So slow that waiting for more would keep a user minutes longer: an upper bound now.
+                self.step_s, self._from_first_step = now - self._train_start, True
+                self.report(trainer)
             return
-        if self.step_s is not None:
+        if self.step_s is not None and not self._from_first_step:
             return
         steps = step - self._start_step
         if steps >= self.min_steps or (steps >= 1 and now - self._start_time >= self.min_seconds):
-            self.step_s = (now - self._start_time) / steps
+            self.step_s, self._from_first_step = (now - self._start_time) / steps, False
             self.report(trainer)
 
     def on_validation_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
@@ -119,6 +130,8 @@ class WallTimeProjection(L.Callback):
         seconds = self.projected_s(trainer)
         remaining = max(0.0, total - trainer.global_step) * self.step_s
         what = "validations included" if self.validation_s is not None else "validations not yet timed"
+        if self._from_first_step:
+            what += "; from the first step, start-up included"
         line = (
             f"projected wall time: {format_duration(seconds)} for {int(total):,} steps at {self.step_s:.3g} s a step "
             f"({what}); about {format_duration(remaining)} of training left"
