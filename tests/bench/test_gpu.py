@@ -15,6 +15,7 @@ def test_the_check_runs_and_names_what_it_measured(tmp_path, capsys):
     # The CPU against itself: every layer identical, so within the tolerance.
     assert "| image | 0 | True |" in text and "False" not in text
     assert "train streaming, simulated on cpu" in text and "h of training on this card" in text
+    assert "`scripts/table3_gpu.sh` on this card: the export" in text and "alexnet_seed" in text
 
 
 def test_without_cuda_it_says_so_and_writes_nothing(tmp_path, capsys, monkeypatch):

@@ -5,10 +5,13 @@ Four measurements, written to ``gpu_check.md`` with the card named:
 1. scenes per second of the ``standard`` preset in batches of 64 and 256 on the card;
 2. the agreement of every layer simulated on the card with the same scenes on the CPU
    (relative L2, against the float32 tolerance of the stability tests);
-3. AlexNet (227 px) training images per second on the card, from batches held in memory
-   and streamed (simulated on the card in the training process);
-4. the wall time the seed's full protocol would take at that streamed rate: three networks
-   (I, I_n, I_d), 50 epochs over the 27,648 training scenes of the 46,080-scene grid.
+3. the seed's AlexNet (``alexnet_seed``, 227 px) training images per second on the card, from
+   batches held in memory (as ``data=stored`` serves them) and streamed (simulated on the card
+   in the training process);
+4. the wall time ``scripts/table3_gpu.sh`` should take at those rates: the export of the
+   46,080-scene grid at the scene rate of the largest batch, then three networks (I, I_n, I_d)
+   of 50 epochs over its 27,648 training scenes at the in-memory rate, each epoch's
+   validation of 9,216 scenes counted at a third of a training image (a forward pass only).
 
 ``python -m wakeml.bench.gpu [--device cuda] [--out benchmarks/results] [--batches 64 256]``; on a
 machine without CUDA it says so and exits with status 2, writing nothing (``--device cpu`` runs
@@ -29,13 +32,16 @@ from wakeml.bench.stability import FLOAT32_TOLERANCE
 from wakeml.bench.timing import machine_description
 from wakeml.bench.train_loop import train_batches, train_step
 from wakeml.data.datasets import SceneStream, StreamSampling
-from wakeml.models.alexnet import alexnet_one_channel
+from wakeml.models.networks import build_network
 from wakeml.reporting.tables import rows_markdown
 from wakeml.scene import Scene
 from wakeml.simulator import SarSimulator
 
 SEED_PROTOCOL_IMAGES = 3 * 50 * 27_648
 """Training images of the seed's protocol: three networks, 50 epochs, 60 % of 46,080 scenes."""
+SEED_VALIDATION_IMAGES = 3 * 50 * 9_216
+"""Validation images of the seed's protocol: one validation of the 20 % split each epoch."""
+GRID_SCENES = 46_080
 
 
 def _scenes(count: int, start: int = 0) -> list[Scene]:
@@ -81,7 +87,7 @@ def training_rates(sim: dict[str, Any], device: str, batch_size: int, steps: int
     """AlexNet training images per second on ``device``, in memory and streamed (simulated there)."""
     stream = SceneStream(StreamSampling(), "denoised", batch_size, sim, device=device)
     torch.manual_seed(0)
-    model = alexnet_one_channel().to(device)
+    model = build_network("alexnet_seed", 10, 227).to(device)
     optimiser = torch.optim.SGD(model.parameters(), lr=1e-3, momentum=0.9)
     held = [tuple(t.to(device) for t in stream.batch(b)) for b in range(steps + 1)]
     train_step(model, optimiser, *held[0])
@@ -116,8 +122,10 @@ def report(device: str, batches: tuple[int, ...] = (64, 256), batch_size: int = 
     rates = scene_rates(sim, device, batches)
     layers = agreement(sim, device)
     training = training_rates(sim, device, batch_size, steps)
-    streamed = training[1]["images_per_s"]
+    streamed, in_memory = training[1]["images_per_s"], training[0]["images_per_s"]
     hours = SEED_PROTOCOL_IMAGES / streamed / 3600.0
+    export_h = GRID_SCENES / rates[-1]["scenes_per_s"] / 3600.0
+    stored_h = (SEED_PROTOCOL_IMAGES + SEED_VALIDATION_IMAGES / 3.0) / in_memory / 3600.0
     card = torch.cuda.get_device_name(torch.device(device)) if torch.device(device).type == "cuda" else device
     lines = [
         f"Machine: {machine_description()}; device checked: {card}",
@@ -130,12 +138,16 @@ def report(device: str, batches: tuple[int, ...] = (64, 256), batch_size: int = 
         "",
         *rows_markdown(layers),
         "",
-        f"AlexNet, 227 px, batch {batch_size}, {steps} steps each:",
+        f"The seed's AlexNet (`alexnet_seed`), 227 px, batch {batch_size}, {steps} steps each:",
         "",
         *rows_markdown(training),
         "",
         f"The seed's full protocol ({SEED_PROTOCOL_IMAGES:,} training images: three networks, 50 epochs of "
         f"27,648 scenes) at the streamed rate: {hours:.1f} h of training on this card.",
+        "",
+        f"`scripts/table3_gpu.sh` on this card: the export of the {GRID_SCENES:,}-scene grid about "
+        f"{export_h:.1f} h, the three fits from the stored images about {stored_h:.1f} h (validations included), "
+        f"{export_h + stored_h:.1f} h in all, before the evaluation.",
     ]
     return "\n".join(lines) + "\n"
 
