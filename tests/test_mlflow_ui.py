@@ -85,7 +85,7 @@ def _compare_address(url: str, experiment: str, runs: list[str], metric: str) ->
     return (
         f"{url}/#/metric?runs={ids}&metric={urllib.parse.quote(json.dumps(metric))}"
         f"&experiments={urllib.parse.quote(json.dumps([experiment]))}&plot_metric_keys="
-        f"{urllib.parse.quote(json.dumps([metric]))}&x_axis=step"
+        f"{urllib.parse.quote(json.dumps([metric]))}&x_axis=step&workflowType=machine_learning"
     )
 
 
@@ -125,9 +125,11 @@ def test_the_mlflow_ui_opens_on_the_fit_runs_and_compares_them(tmp_path):
     )
     try:
         _wait_healthy(url, server)
-        first_page = f"{url}/#/experiments/{experiment.experiment_id}"  # what a click on the experiment opens
-        runs_page = f"{first_page}/runs"
-        run_page = f"{runs_page}/{run.info.run_id}"
+        # The addresses the README gives: MLflow 3.18 opens in its GenAI mode unless told the workflow.
+        mode = "workflowType=machine_learning"
+        first_page = f"{url}/#/experiments/{experiment.experiment_id}?{mode}"
+        runs_page = f"{url}/#/experiments/{experiment.experiment_id}/runs?{mode}"
+        run_page = f"{url}/#/experiments/{experiment.experiment_id}/runs/{run.info.run_id}?{mode}"
         compare_page = _compare_address(
             url, experiment.experiment_id, [r.info.run_id for r in runs], "val/acc"
         )

@@ -41,7 +41,9 @@ def _loader() -> DataLoader:
 
 def _trainer(callbacks, **kwargs) -> L.Trainer:
     options = {"max_steps": 6, "logger": False, "enable_progress_bar": False, "enable_model_summary": False}
-    return L.Trainer(**{**options, **kwargs}, callbacks=callbacks)
+    # Lightning's own checkpoint (into the working directory) only where none is given.
+    keep = any(isinstance(callback, L.pytorch.callbacks.Checkpoint) for callback in callbacks)
+    return L.Trainer(**{**options, **kwargs}, callbacks=callbacks, enable_checkpointing=keep)
 
 
 def _saved_step(path: Path) -> int:

@@ -11,6 +11,7 @@ import torch
 import torchmetrics
 from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
+from tqdm import tqdm
 
 from wakeml.bench.timing import machine_description
 from wakeml.data.datamodule import WakeDataModule
@@ -148,14 +149,22 @@ def cross_evaluate(settings: EvaluateConfig, data: WakeDataModule, logger: Logge
     }
     results: dict[tuple[str, str, str], float] = {}
     matrices: dict[tuple[str, str], np.ndarray] = {}
+    progress = tqdm(
+        total=len(settings.splits) * len(settings.variants) * len(models), desc="evaluate", unit="set"
+    )
     for split in settings.splits:
         for variant in settings.variants:
             dataset = data.split_batches(split, variant)
             for name, model in models.items():
+                progress.set_postfix_str(
+                    f"{SYMBOLS.get(name, name)}-Net on {split} {SYMBOLS.get(variant, variant)}"
+                )
                 accuracy, matrix = evaluate(model, dataset, settings.limit_batches)
                 results[(name, split, variant)] = accuracy
                 if split == "test":
                     matrices[(name, variant)] = matrix
+                progress.update(1)
+    progress.close()
     table = f"Machine: {machine_description()}\n\nAccuracy [%]:\n\n"
     table += render_table(results, list(models), settings.splits, settings.variants)
     table += "\n" + render_distance(results, list(models), settings.splits, settings.variants)

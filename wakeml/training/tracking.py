@@ -46,8 +46,9 @@ class LoggerConfig:
 
 EXPERIMENT_KIND_TAG = "mlflow.experimentKind"
 EXPERIMENT_KIND = "custom_model_development"
-"""The MLflow UI (3.x) opens an experiment of this kind on its runs table and charts, where an
-untagged one may open on the GenAI tracing onboarding page."""
+"""The kind MLflow gives model-training experiments. MLflow 3.18's UI follows its own
+GenAI / Model training switch (or ``?workflowType=machine_learning`` in the address, which the
+README gives) rather than this tag, which older and other front ends read."""
 
 
 def experiment_id(client: MlflowClient, name: str) -> str:
