@@ -53,14 +53,46 @@ def simulate_batch(scenes: Sequence[Scene], variant: str, sim: SimConfig, device
     return images[:, None].to(torch.float32)
 
 
-class GridBatches(Dataset):
-    """Fixed batches of grid scenes, e.g. one split: item b is the b-th batch of ``indices``.
+class FixedBatches(Dataset):
+    """Fixed batches of grid positions: item b is the b-th batch of ``indices``, with its labels.
+
+    Subclasses say where a batch's images come from (``images``).
 
     Args:
         grid: the scene grid.
-        indices: positions in ``grid`` (a split).
+        indices: positions in ``grid`` (a split), in the order batches take them.
         variant: ``noise_free``, ``noisy`` or ``denoised``.
         batch_size: scenes per item (the last may be shorter).
+    """
+
+    def __init__(self, grid: SynthWakeGrid, indices: Sequence[int], variant: str, batch_size: int):
+        variant_layer(variant)
+        self.grid, self.indices, self.variant, self.batch_size = grid, list(indices), variant, batch_size
+
+    def __len__(self) -> int:
+        return math.ceil(len(self.indices) / self.batch_size)
+
+    def positions(self, item: int) -> list[int]:
+        """Grid positions of batch ``item``."""
+        return self.indices[item * self.batch_size : (item + 1) * self.batch_size]
+
+    def images(self, positions: list[int]) -> torch.Tensor:
+        """(B, 1, H, W) network inputs of ``positions``."""
+        raise NotImplementedError
+
+    def __getitem__(self, item: int) -> tuple[torch.Tensor, torch.Tensor]:
+        if not 0 <= item < len(self):
+            raise IndexError(f"batch {item} of {len(self)}")
+        positions = self.positions(item)
+        labels = torch.tensor([self.grid.label(i) for i in positions], dtype=torch.int64)
+        return self.images(positions), labels
+
+
+class GridBatches(FixedBatches):
+    """Fixed batches of grid scenes, e.g. one split, simulated when asked for.
+
+    Args:
+        grid, indices, variant, batch_size: as ``FixedBatches``.
         sim: simulator settings (a mapping is parsed once, here).
         device: where the simulator runs.
     """
@@ -74,24 +106,11 @@ class GridBatches(Dataset):
         sim: SimConfig | dict[str, Any] | None = None,
         device: str = "cpu",
     ):
-        variant_layer(variant)
-        self.grid, self.indices, self.variant = grid, list(indices), variant
-        self.batch_size, self.sim, self.device = batch_size, as_sim_config(sim), device
+        super().__init__(grid, indices, variant, batch_size)
+        self.sim, self.device = as_sim_config(sim), device
 
-    def __len__(self) -> int:
-        return math.ceil(len(self.indices) / self.batch_size)
-
-    def positions(self, item: int) -> list[int]:
-        """Grid positions of batch ``item``."""
-        return self.indices[item * self.batch_size : (item + 1) * self.batch_size]
-
-    def __getitem__(self, item: int) -> tuple[torch.Tensor, torch.Tensor]:
-        if not 0 <= item < len(self):
-            raise IndexError(f"batch {item} of {len(self)}")
-        positions = self.positions(item)
-        scenes = [self.grid[i] for i in positions]
-        labels = torch.tensor([self.grid.label(i) for i in positions], dtype=torch.int64)
-        return simulate_batch(scenes, self.variant, self.sim, self.device), labels
+    def images(self, positions: list[int]) -> torch.Tensor:
+        return simulate_batch([self.grid[i] for i in positions], self.variant, self.sim, self.device)
 
 
 @dataclass(frozen=True)

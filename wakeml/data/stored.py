@@ -11,7 +11,6 @@ against the network's tens of milliseconds.
 
 import csv
 import json
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,7 @@ import torch
 from torch.utils.data import Dataset
 from tqdm import tqdm
 
-from wakeml.data.datasets import variant_layer
+from wakeml.data.datasets import FixedBatches, variant_layer
 from wakeml.data.grid import SynthWakeGrid
 from wakeml.data.layout import (
     EXPORT_RECORD,
@@ -121,7 +120,7 @@ class StoredImages:
         return self.pixels(variant)[rows].to(torch.float32).div_(PNG_SCALE)[:, None]
 
 
-class StoredBatches(Dataset):
+class StoredBatches(FixedBatches):
     """Fixed batches of stored scenes, as ``GridBatches`` gives simulated ones.
 
     Args:
@@ -132,23 +131,11 @@ class StoredBatches(Dataset):
     """
 
     def __init__(self, store: StoredImages, indices: Sequence[int], variant: str, batch_size: int):
-        variant_layer(variant)
-        self.store, self.grid, self.indices = store, store.grid, list(indices)
-        self.variant, self.batch_size = variant, batch_size
+        super().__init__(store.grid, indices, variant, batch_size)
+        self.store = store
 
-    def __len__(self) -> int:
-        return math.ceil(len(self.indices) / self.batch_size)
-
-    def positions(self, item: int) -> list[int]:
-        """Grid positions of batch ``item``."""
-        return self.indices[item * self.batch_size : (item + 1) * self.batch_size]
-
-    def __getitem__(self, item: int) -> tuple[torch.Tensor, torch.Tensor]:
-        if not 0 <= item < len(self):
-            raise IndexError(f"batch {item} of {len(self)}")
-        positions = self.positions(item)
-        labels = torch.tensor([self.grid.label(i) for i in positions], dtype=torch.int64)
-        return self.store.images(positions, self.variant), labels
+    def images(self, positions: list[int]) -> torch.Tensor:
+        return self.store.images(positions, self.variant)
 
 
 class StoredScenes(Dataset):

@@ -200,14 +200,19 @@ def cross_evaluate(settings: EvaluateConfig, data: WakeDataModule, logger: Logge
     return Evaluation(table=table, run_id=run_id, out=out)
 
 
-def render_table(
-    results: dict[tuple[str, str, str], float],
-    names: list[str],
-    splits: tuple[str, ...],
-    variants: tuple[str, ...],
-) -> str:
+Results = dict[tuple[str, str, str], float]
+"""Accuracy by (network, split, variant)."""
+Names = tuple[str, ...]
+
+
+def table_header(splits: Names, variants: Names) -> list[str]:
+    """``network``, then one column per (split, variant), as the seed's Table 3."""
+    return ["network", *[f"{split} {SYMBOLS.get(v, v)}" for split in splits for v in variants]]
+
+
+def render_table(results: Results, names: list[str], splits: Names, variants: Names) -> str:
     """Table 3 as markdown: networks by rows, (split, variant) by columns, accuracies in %."""
-    header = ["network", *[f"{split} {SYMBOLS.get(v, v)}" for split in splits for v in variants]]
+    header = table_header(splits, variants)
     body = (
         [
             f"{SYMBOLS.get(name, name)}-Net",
@@ -218,14 +223,9 @@ def render_table(
     return "\n".join(markdown_table(header, body)) + "\n"
 
 
-def render_distance(
-    results: dict[tuple[str, str, str], float],
-    names: list[str],
-    splits: tuple[str, ...],
-    variants: tuple[str, ...],
-) -> str:
+def render_distance(results: Results, names: list[str], splits: Names, variants: Names) -> str:
     """The seed's Table 3 and this one's distance from it, cell by cell, in points (this - seed)."""
-    header = ["network", *[f"{split} {SYMBOLS.get(v, v)}" for split in splits for v in variants]]
+    header = table_header(splits, variants)
 
     def cells(name: str, of: Any) -> list[str]:
         return [
