@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from wakeml.bench.settings import BenchSettings
+from wakeml.cli import main
 from wakeml.config import compose_config, config_dir, to_container
 from wakeml.data.datamodule import DataConfig, WakeDataModule
 from wakeml.data.export import ExportConfig
@@ -100,17 +101,36 @@ def test_every_primary_config_composes_and_parses(primary):
     PARSERS[primary]([])
 
 
+@pytest.fixture(scope="module")
+def small_export(tmp_path_factory) -> str:
+    """A four-scene export, for the configs that read one (``data=stored``)."""
+    out = tmp_path_factory.mktemp("configs") / "export"
+    small = ["sim.scene_size_m=480", "sim.grid_size=160", "sim.output_size=113", "export.limit=4"]
+    assert main(["export", *small, f"out={out}"]) == 0
+    return str(out)
+
+
+def _reads_an_export(primary: str, overrides: list[str]) -> bool:
+    return compose_config(primary, overrides).get("data", {}).get("source") == "stored"
+
+
 @pytest.mark.parametrize(("group", "option"), OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
-def test_every_group_option_composes_and_parses(group, option):
+def test_every_group_option_composes_and_parses(group, option, small_export):
     primaries = [primary for primary in PRIMARIES if group in _groups_of(primary)]
     assert primaries, f"configs/{group} is in no primary config's defaults"
-    PARSERS[primaries[0]]([f"{group}={option}"])
+    overrides = [f"{group}={option}"]
+    if _reads_an_export(primaries[0], overrides):
+        overrides.append(f"data.root={small_export}")
+    PARSERS[primaries[0]](overrides)
 
 
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 @pytest.mark.parametrize("primary", ["fit", "tune"])
-def test_every_experiment_parses_for_fit_and_tune(primary, experiment):
-    PARSERS[primary]([f"experiment={experiment}"])
+def test_every_experiment_parses_for_fit_and_tune(primary, experiment, small_export):
+    overrides = [f"experiment={experiment}"]
+    if _reads_an_export(primary, overrides):
+        overrides.append(f"data.root={small_export}")
+    PARSERS[primary](overrides)
 
 
 def _section(path: str) -> dict:
