@@ -6,6 +6,7 @@ fidelity: standard        # fast | standard | reference (see README: fidelity pr
 platform: terrasar_x      # terrasar_x | sentinel1_iw | cosmo_skymed | iceye: fills the radar's nulls below
 grid_size: null           # internal grid points per side; null takes the preset's
 precision: null           # float32 | float64; null takes the preset's
+facet_table: null         # nodes per axis of the facet NRCS table over each scene's slopes; 0: every pixel; null: the preset's
 scene_size_m: 960.0
 output_size: 227
 fetch_m: 20000.0

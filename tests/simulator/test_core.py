@@ -241,6 +241,10 @@ def test_fidelity_presets():
     assert SimConfig(fidelity="fast").dtype == torch.float32
     sizes = [SimConfig(fidelity=f).resolved_grid_size for f in ("fast", "standard", "reference")]
     assert sizes == sorted(sizes) and all(960.0 / s < 3.3 for s in sizes)
+    # The yardstick evaluates every facet; the others read them from a table.
+    tables = [SimConfig(fidelity=f).resolved_facet_table for f in ("fast", "standard", "reference")]
+    assert tables[2] == 0 and 0 < tables[0] <= tables[1]
+    assert SimConfig(fidelity="fast", facet_table=0).resolved_facet_table == 0
 
 
 @pytest.mark.parametrize(
@@ -258,6 +262,8 @@ def test_fidelity_presets():
         ({"components": {"cos2s": {"width": 3}}}, "sim.components.cos2s"),
         ({"wake": {"solver": "spline"}}, "sim.wake.solver = 'spline' is not one of: fft, integral"),
         ({"wake": {"pad": 4}}, "unknown key(s) ['sim.wake.pad']"),
+        ({"facet_table": 8}, "sim.facet_table = 8 must be 0 (every pixel evaluated) or an integer"),
+        ({"facet_table": 100.5}, "sim.facet_table = 100.5 must be 0"),
     ],
 )
 def test_bad_sim_settings_fail_clearly(values, fragment):

@@ -146,6 +146,33 @@ def facet_nrcs(
             then returns (1 - q) sigma_Bragg + q r sigma_wb(theta_l), r the factor of their
             mean lean (``breaking_zone_tilt_factor``); None for Bragg alone.
     """
+    bragg, zones = facet_scattering(
+        incidence, slope_x, slope_y, k_e, psi_pair, coefficients, min_local_incidence, breaking is not None
+    )
+    if breaking is None or zones is None:
+        return bragg
+    fraction, tilt_factor = breaking
+    return torch.lerp(bragg, tilt_factor * zones, fraction)
+
+
+def facet_scattering(
+    incidence: Tensor,
+    slope_x: Tensor,
+    slope_y: Tensor,
+    k_e: float,
+    psi_pair: Callable[[Tensor, Tensor], Tensor],
+    coefficients: Callable[[Tensor], tuple[Tensor, Tensor, Tensor]],
+    min_local_incidence: float,
+    breaking_zones: bool = False,
+) -> tuple[Tensor, Tensor | None]:
+    """The two returns of a facet that ``facet_nrcs`` mixes: Bragg's, and that of breaking zones.
+
+    Both are per unit horizontal area (the area weighting applied) and 0 on shadowed facets;
+    ``facet_nrcs`` is lerp(Bragg, r zones, q). The arguments are those of ``facet_nrcs``.
+
+    Returns:
+        sigma_Bragg (R4, R6) and, when ``breaking_zones``, sigma_wb(theta_l) (R16), else None.
+    """
     slope_x_sq = slope_x * slope_x
     norm_sq = 1.0 + slope_x_sq + slope_y * slope_y
     inv_norm = torch.rsqrt(norm_sq)
@@ -164,13 +191,11 @@ def facet_nrcs(
     cross = (slope_x_sq / (norm_sq * sin_sq)).clamp(0.0, 1.0)
     a, b, c = coefficients(cos_used)
     coefficient_sq = a + cross * (b + cross * c)
-    area = 1.0 + slope_y * (sin_t / cos_t)
-    sigma = bragg_nrcs(k_e, cos_used, coefficient_sq, psi_pair(k_bragg, phi_bragg))
-    if breaking is not None:
-        fraction, tilt_factor = breaking
-        sigma = torch.lerp(sigma, tilt_factor * breaking_zone_nrcs(cos_l), fraction)
-    sigma = sigma * area
-    return torch.where(cos_l > 0, sigma, torch.zeros_like(sigma))
+    # The area weighting, and 0 on the facets the radar does not see.
+    area = torch.where(cos_l > 0, 1.0 + slope_y * (sin_t / cos_t), 0.0)
+    bragg = bragg_nrcs(k_e, cos_used, coefficient_sq, psi_pair(k_bragg, phi_bragg)) * area
+    zones = breaking_zone_nrcs(cos_l) * area if breaking_zones else None
+    return bragg, zones
 
 
 def hydrodynamic_mtf(kx: Tensor, ky: Tensor, omega: Tensor, relaxation_rate: float = 0.5) -> Tensor:

@@ -11,6 +11,7 @@ from typing import Any
 
 import torch
 from torch import Tensor
+from torch.nn import functional
 
 from wakeml.physics import radar
 from wakeml.physics.breaking_zones import BREAKING_ZONE_TILT_RAD, breaking_zone_tilt_factor, breaking_zones
@@ -72,7 +73,9 @@ class Backscatter:
         low = math.log(2.0 * self.k_e * math.sin(self.min_local_incidence))
         high = math.log(2.0 * self.k_e)
         self._bragg_log_k = (low, (high - low) / (TABLE_POINTS - 1))
-        self._pixels = fused(self._facet_pixels, config.compile)
+        self.facet_table = config.resolved_facet_table
+        pixels = self._tabulated_pixels if self.facet_table else self._facet_pixels
+        self._pixels = fused(pixels, config.compile)
 
     def __call__(
         self, batch: SceneBatch, sea: dict[str, Tensor], bragg_damping: Tensor | None = None
@@ -120,7 +123,7 @@ class Backscatter:
         zones: Tensor | None = None,
         bragg_damping: Tensor | None = None,
     ) -> Tensor:
-        """The per-pixel part of ``__call__``: tensors in, sigma0 out (fused by ``sim.compile``).
+        """The per-pixel part of ``__call__``, every pixel's facet evaluated: tensors in, sigma0 out.
 
         Args:
             incidence, wind, wind_dir: theta [rad], U10 [m/s], the wind's direction [rad], (B, 1, 1).
@@ -130,25 +133,83 @@ class Backscatter:
             zones: the breaking zones' (q, r) (B, 2, 1) (R16), or None.
             bragg_damping: the fraction of the Bragg spectrum removed (B, rows, n), or None.
         """
+        tilt_factor = None if zones is None else zones[:, 1:2]
+        parts = self._facet_returns(
+            incidence, slope_x, slope_y, wind, wind_dir, log_spectra, offsets, tilt_factor
+        )
+        return _mixed(parts, zones, bragg_damping, hydrodynamic)
+
+    def _tabulated_pixels(
+        self,
+        incidence: Tensor,
+        slope_x: Tensor,
+        slope_y: Tensor,
+        hydrodynamic: Tensor | None,
+        wind: Tensor,
+        wind_dir: Tensor,
+        log_spectra: Tensor,
+        offsets: Tensor | None,
+        zones: Tensor | None = None,
+        bragg_damping: Tensor | None = None,
+    ) -> Tensor:
+        """``_facet_pixels`` with the facets read from a table over each scene's slopes (R6).
+
+        A facet's returns depend on the pixel through its two slopes only; the rest is the
+        scene's (wind, look, incidence). So they are evaluated on ``sim.facet_table``^2
+        nodes spanning the scene's own slope extents (no cache, so a scene does not depend on
+        what came before it) and read back by bilinear interpolation of their logarithm,
+        which the tilt makes nearly linear in the slope (``torch.nn.functional.grid_sample``).
+        The turbulent damping, the breaking zones' share and the hydrodynamic modulation act
+        per pixel after the lookup, as in ``_facet_pixels``. Arguments as there.
+        """
+        nodes = self.facet_table
+        unit = torch.linspace(0.0, 1.0, nodes, dtype=slope_x.dtype, device=slope_x.device)
+        extents = []
+        for slope in (slope_x, slope_y):
+            low = slope.amin(dim=(1, 2), keepdim=True)
+            # A flat sea spans nothing; the table then spans a little around its one slope.
+            span = (slope.amax(dim=(1, 2), keepdim=True) - low).clamp_min(1e-6)
+            extents.append((low, span))
+        (low_x, span_x), (low_y, span_y) = extents
+        node_x = (low_x + span_x * unit[:, None]).expand(-1, nodes, nodes)
+        node_y = (low_y + span_y * unit[None, :]).expand(-1, nodes, nodes)
+        tilt_factor = None if zones is None else zones[:, 1:2]
+        parts = self._facet_returns(
+            incidence, node_x, node_y, wind, wind_dir, log_spectra, offsets, tilt_factor
+        )
+        tiny = torch.finfo(slope_x.dtype).tiny
+        log_table = torch.stack([part.clamp_min(tiny).log() for part in parts], dim=1)
+        # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes.
+        where = torch.stack(
+            ((slope_y - low_y) * (2.0 / span_y) - 1.0, (slope_x - low_x) * (2.0 / span_x) - 1.0), dim=-1
+        )
+        read = functional.grid_sample(
+            log_table, where, mode="bilinear", padding_mode="border", align_corners=True
+        )
+        return _mixed(tuple(read.exp().unbind(1)), zones, bragg_damping, hydrodynamic)
+
+    def _facet_returns(
+        self,
+        incidence: Tensor,
+        slope_x: Tensor,
+        slope_y: Tensor,
+        wind: Tensor,
+        wind_dir: Tensor,
+        log_spectra: Tensor,
+        offsets: Tensor | None,
+        tilt_factor: Tensor | None,
+    ) -> tuple[Tensor, ...]:
+        """The facets' Bragg return and, with breaking zones, r sigma_wb (``radar.facet_scattering``),
+        averaged over the unresolved slopes when ``offsets`` are given (R15)."""
         k_peak = self.spectrum.peak_wavenumber(wind, self.fetch)
         log_spectrum = UniformTable(self._bragg_log_k[0], self._bragg_log_k[1], log_spectra)
 
         def psi_pair(k: Tensor, phi: Tensor) -> Tensor:
             omni = torch.exp(log_spectrum(torch.log(k)))
-            psi = omni * opposed_sum(self.spreading, phi - wind_dir, k, k_peak, wind) / k
-            return psi if bragg_damping is None else psi * (1.0 - bragg_damping)
-
-        breaking = None
-        if zones is not None:
-            fraction, tilt_factor = zones[:, 0:1], zones[:, 1:2]
-            if bragg_damping is not None:
-                # Assumed: the turbulence that damps the Bragg waves damps the short breakers
-                # as much (longer waves are damped less, so this may darken the band a little).
-                fraction = fraction * (1.0 - bragg_damping)
-            breaking = (fraction, tilt_factor)
+            return omni * opposed_sum(self.spreading, phi - wind_dir, k, k_peak, wind) / k
 
         def facets(sx: Tensor, sy: Tensor) -> Tensor:
-            return radar.facet_nrcs(
+            bragg, zones = radar.facet_scattering(
                 incidence,
                 sx,
                 sy,
@@ -156,15 +217,14 @@ class Backscatter:
                 psi_pair,
                 self._coefficients.columns,
                 self.min_local_incidence,
-                breaking,
+                tilt_factor is not None,
             )
+            return bragg[None] if zones is None else torch.stack((bragg, tilt_factor * zones))
 
-        sigma = facets(slope_x, slope_y)
+        parts = facets(slope_x, slope_y)
         if offsets is not None:
-            sigma = _tilted_by_unresolved_waves(sigma, facets, offsets, slope_x, slope_y)
-        if hydrodynamic is not None:
-            sigma = sigma * (1.0 + hydrodynamic).clamp_min(0.0)
-        return sigma
+            parts = _tilted_by_unresolved_waves(parts, facets, offsets, slope_x, slope_y)
+        return tuple(parts.unbind(0))
 
     def _unresolved_slope_variances(self, scene: Scene) -> Tensor:
         """(<s_x^2>, <s_y^2>) (2, 1) of the waves from the grid's shortest to k_B / N, cached per scene geometry."""
@@ -215,6 +275,35 @@ class Backscatter:
         return self.cache.get(("bragg", wind_speed), build)
 
 
+def _mixed(
+    parts: tuple[Tensor, ...],
+    zones: Tensor | None,
+    bragg_damping: Tensor | None,
+    hydrodynamic: Tensor | None,
+) -> Tensor:
+    """sigma0 = [(1 - q') (1 - d) sigma_Bragg + q' r sigma_wb] (1 + h), q' = q (1 - d) (R6-R8, R16).
+
+    Args:
+        parts: sigma_Bragg and (with breaking zones) r sigma_wb of each facet.
+        zones: the breaking zones' (q, r) (B, 2, 1), or None.
+        bragg_damping: d, the fraction of the Bragg spectrum the turbulent wake removes, or None.
+        hydrodynamic: h, the hydrodynamic modulation, or None.
+    """
+    sigma = parts[0]
+    if bragg_damping is not None:
+        sigma = sigma * (1.0 - bragg_damping)
+    if zones is not None:
+        fraction = zones[:, 0:1]
+        if bragg_damping is not None:
+            # Assumed: the turbulence that damps the Bragg waves damps the short breakers
+            # as much (longer waves are damped less, so this may darken the band a little).
+            fraction = fraction * (1.0 - bragg_damping)
+        sigma = torch.lerp(sigma, parts[1], fraction)
+    if hydrodynamic is not None:
+        sigma = sigma * (1.0 + hydrodynamic).clamp_min(0.0)
+    return sigma
+
+
 def _tilted_by_unresolved_waves(
     sigma: Tensor,
     facets: Callable[[Tensor, Tensor], Tensor],
@@ -228,8 +317,8 @@ def _tilted_by_unresolved_waves(
     2/3 and 1/6 (exact for polynomials in the slope up to degree 5); the two axes add.
 
     Args:
-        sigma: the facets' NRCS at the resolved slopes.
-        facets: (slope_x, slope_y) -> NRCS.
+        sigma: the facets' returns at the resolved slopes.
+        facets: (slope_x, slope_y) -> those returns.
         offsets: sqrt(3) s_a per scene and axis, (B, 2, 1).
         slope_x, slope_y: the resolved slopes.
     """

@@ -20,20 +20,25 @@ class Fidelity:
     Attributes:
         grid_size: internal grid points per side (the scene is grid_size^2).
         precision: ``float32`` or ``float64`` for the whole simulation.
+        wake_solver: ``fft`` or ``integral``.
+        facet_table: nodes per axis of the table the facet NRCS is read from (0: every pixel
+            evaluated; ``wakeml.simulator.backscatter``).
     """
 
     grid_size: int
     precision: Literal["float32", "float64"]
     wake_solver: Literal["fft", "integral"]
+    facet_table: int
 
 
 FIDELITY_PRESETS: dict[str, Fidelity] = {
     # 3.0 m cells: just finer than the 3.3 m resolution; short sea waves alias least cost.
-    "fast": Fidelity(grid_size=320, precision="float32", wake_solver="fft"),
+    "fast": Fidelity(grid_size=320, precision="float32", wake_solver="fft", facet_table=128),
     # 1.875 m cells: the resolution is sampled at 1.76 cells per FWHM.
-    "standard": Fidelity(grid_size=512, precision="float32", wake_solver="fft"),
-    # 0.94 m cells in float64, the undamped far-field wake: the yardstick for the others.
-    "reference": Fidelity(grid_size=1024, precision="float64", wake_solver="integral"),
+    "standard": Fidelity(grid_size=512, precision="float32", wake_solver="fft", facet_table=192),
+    # 0.94 m cells in float64, the undamped far-field wake, every facet evaluated: the
+    # yardstick for the others.
+    "reference": Fidelity(grid_size=1024, precision="float64", wake_solver="integral", facet_table=0),
 }
 
 
@@ -211,6 +216,10 @@ class SimConfig:
         platform: the SAR whose published parameters fill ``radar`` (``PLATFORMS``);
             any ``sim.radar.*`` key given overrides them.
         grid_size, precision: override the preset's when not ``None``.
+        facet_table: nodes per axis of the table of the facet NRCS over each scene's slopes
+            (``wakeml.simulator.backscatter``): a few thousandths of the pixels' work, within
+            2e-4 (relative L2) of evaluating every pixel; 0 evaluates every pixel; ``None``
+            takes the preset's.
         scene_size_m: side of the square scene [m].
         output_size: output pixels per side.
         fetch_m: fetch F [m] of the wind sea.
@@ -246,6 +255,7 @@ class SimConfig:
     platform: str = "terrasar_x"
     grid_size: int | None = None
     precision: Literal["float32", "float64"] | None = None
+    facet_table: int | None = None
     scene_size_m: float = 960.0
     output_size: int = 227
     fetch_m: float = 20_000.0
@@ -279,6 +289,14 @@ class SimConfig:
             check_range("sim.grid_size", self.grid_size, 64, 4096)
         if self.precision is not None:
             check_choice("sim.precision", self.precision, ["float32", "float64"])
+        table = self.facet_table
+        if table is not None and (
+            isinstance(table, bool) or not isinstance(table, int) or not (table == 0 or 16 <= table <= 4096)
+        ):
+            raise ParameterError(
+                f"sim.facet_table = {table!r} must be 0 (every pixel evaluated) or an integer "
+                "number of nodes per axis within [16, 4096]"
+            )
         check_range("sim.scene_size_m", self.scene_size_m, 100.0, 10_000.0, "m")
         check_range("sim.output_size", self.output_size, 16, 2048, "px")
         check_range("sim.fetch_m", self.fetch_m, 1e3, 2e5, "m")
@@ -311,6 +329,13 @@ class SimConfig:
     def wake_solver(self) -> str:
         """Wake solver, from the preset unless overridden."""
         return self.wake.solver or FIDELITY_PRESETS[self.fidelity].wake_solver
+
+    @property
+    def resolved_facet_table(self) -> int:
+        """Nodes per axis of the facet NRCS table (0: none), from the preset unless overridden."""
+        if self.facet_table is not None:
+            return int(self.facet_table)
+        return FIDELITY_PRESETS[self.fidelity].facet_table
 
     @property
     def grid_spacing_m(self) -> float:

@@ -1,0 +1,79 @@
+"""The facet table (``sim.facet_table``): the NRCS read from it is the one evaluated at every pixel."""
+
+import pytest
+import torch
+
+from tests.conftest import SMALL_SIM
+from wakeml import SarSimulator, Scene
+from wakeml.bench.metrics import relative_l2
+from wakeml.bench.stability import FLOAT32_TOLERANCE
+
+TABLE_TOLERANCE = 2e-4
+"""Relative L2 distance of the tabulated NRCS from every pixel's (measured: up to 1.4e-4 at
+``standard``, where a low wind at 20 deg puts the near-specular clamp's kink inside the table)."""
+
+SCENES = [
+    Scene(wind_speed=10.0, wind_dir=30.0, incidence=32.5, seed=1),
+    # Low wind, steep incidence: facets cross the minimum local incidence, a kink in the table.
+    Scene(wind_speed=3.0, wind_dir=200.0, incidence=20.0, seed=2),
+    # A fast ship: its wake's slopes reach 0.8, four times the sea's.
+    Scene(ship="hsc_i", ship_speed=20.0, heading=45.0, wind_speed=5.0, wind_dir=30.0, incidence=45.0, seed=3),
+]
+
+FEATURES = {
+    "plain": {},
+    "all": {"turbulent_wake": True, "radar": {"unresolved_tilt": True}},
+    "bragg_only": {"radar": {"breaking_zones": False, "hydrodynamic_modulation": False}},
+}
+
+
+@pytest.mark.parametrize("features", list(FEATURES), ids=list(FEATURES))
+def test_the_tabulated_nrcs_is_every_pixels_within_its_tolerance(features):
+    settings = {**SMALL_SIM, "facet_table": 128, **FEATURES[features]}
+    tabulated = SarSimulator(settings).simulate(SCENES)
+    direct = SarSimulator({**settings, "facet_table": 0}).simulate(SCENES)
+    for index in range(len(SCENES)):
+        distance = relative_l2(tabulated["nrcs"][index], direct["nrcs"][index])
+        assert 0.0 < distance < TABLE_TOLERANCE, (index, distance)
+        for name in ("intensity", "noisy_intensity", "denoised_intensity"):
+            image_distance = relative_l2(tabulated[name][index], direct[name][index])
+            assert image_distance < FLOAT32_TOLERANCE / 5, (index, name, image_distance)
+
+
+def test_a_finer_table_comes_closer():
+    direct = SarSimulator({**SMALL_SIM, "facet_table": 0}).simulate(SCENES[:1], ["nrcs"])["nrcs"]
+    tabulated = [
+        SarSimulator({**SMALL_SIM, "facet_table": n}).simulate(SCENES[:1], ["nrcs"]) for n in (32, 64, 128)
+    ]
+    distances = [relative_l2(layers["nrcs"], direct) for layers in tabulated]
+    # Bilinear interpolation: the error falls about fourfold per doubling.
+    assert distances[0] > 2.5 * distances[1] > 6.0 * distances[2], distances
+
+
+def test_a_flat_sea_reads_its_one_facet():
+    simulator = SarSimulator({**SMALL_SIM, "facet_table": 64})
+    backscatter = simulator._backscatter
+    shape = (1, 12, 10)
+    flat = torch.zeros(shape)
+    args = (
+        torch.full((1, 1, 1), 0.6),
+        flat,
+        flat,
+        None,
+        torch.full((1, 1, 1), 7.0),
+        torch.full((1, 1, 1), 0.3),
+        backscatter._bragg_log_spectrum(7.0)[None],
+        None,
+        torch.tensor([[[0.02], [1.1]]]),
+    )
+    tabulated = backscatter._tabulated_pixels(*args)
+    direct = backscatter._facet_pixels(*args)
+    assert torch.isfinite(tabulated).all()
+    torch.testing.assert_close(tabulated, direct, rtol=1e-5, atol=0.0)
+
+
+def test_each_scene_has_its_own_table():
+    simulator = SarSimulator({**SMALL_SIM, "facet_table": 48})
+    together = simulator.simulate(SCENES)["nrcs"]
+    for index, scene in enumerate(SCENES):
+        assert torch.equal(simulator.simulate(scene)["nrcs"][0], together[index])
