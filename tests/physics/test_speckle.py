@@ -68,6 +68,15 @@ def test_gamma_speckle_and_small_shape_boost():
     assert (small > 0).all()
 
 
+def test_single_look_speckle_is_exponential():
+    sample = speckle.sample_unit_gamma((200_000,), 1.0, torch.Generator().manual_seed(4), "cpu")
+    assert sample.dtype == torch.float64 and bool((sample >= 0).all()) and bool(torch.isfinite(sample).all())
+    # Kolmogorov-Smirnov distance from 1 - exp(-x): 1.36 / sqrt(n) is its 5 % critical value.
+    values = np.sort(sample.numpy())
+    empirical = np.arange(1, values.size + 1) / values.size
+    assert np.abs(empirical - (1.0 - np.exp(-values))).max() < 1.36 / math.sqrt(values.size)
+
+
 def test_log_speckle_moments():
     for looks, (mean, variance) in ((1, (-0.57722, 1.64493)), (4, (-0.13018, 0.28382))):
         m, v = speckle.log_speckle_moments(looks)

@@ -39,35 +39,31 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
     shift = displacement.to(sigma.dtype) / spacing
     edge_shift = 0.5 * (shift + torch.roll(shift, 1, dims=1))  # at the lower edge of each cell
     cell = torch.arange(nx, dtype=sigma.dtype, device=sigma.device)[:, None]
-    start = cell - 0.5 + edge_shift
-    end = cell + 0.5 + torch.roll(edge_shift, -1, dims=1)
-    low, high = torch.minimum(start, end), torch.maximum(start, end)
-    width = (high - low).clamp_min(_MIN_WIDTH_CELLS)
-    mass = sigma.to(sigma.dtype)
-    density = mass / width
+    start = edge_shift + (cell - 0.5)
+    end = torch.roll(edge_shift, -1, dims=1) + (cell + 0.5)
+    low = torch.minimum(start, end)
+    width = (torch.maximum(start, end) - low).clamp_min(_MIN_WIDTH_CELLS)
+    density = sigma / width
     high = low + width
-    deposits = torch.zeros(batch, nx * ny, dtype=sigma.dtype, device=sigma.device)
+    # One row past the last: a deposit on edge nx is one on edge 0, folded back below.
+    deposits = torch.zeros(batch, (nx + 1) * ny, dtype=sigma.dtype, device=sigma.device)
     # Index arithmetic in floating point (exact for integers below 2^24 in float32) is much
-    # cheaper than in int64; one conversion at the end.
-    index_dtype = sigma.dtype if nx * ny < 2**24 else torch.float64
+    # cheaper than in int64; one conversion per end.
+    index_dtype = sigma.dtype if (nx + 1) * ny < 2**24 else torch.float64
     column = torch.arange(ny, dtype=index_dtype, device=sigma.device)
-    for end_point, sign in ((low, 1.0), (high, -1.0)):
+    for end_point, weight in ((low, density), (high, -density)):
         # Edge e_j = j - 1/2 carries index j; a point p lies between edges floor(p + 1/2) and the next.
         position = end_point + 0.5
         lower = torch.floor(position)
-        frac = position - lower
-        row = (lower - nx * torch.floor(lower / nx)).to(index_dtype)  # wrapped into [0, nx)
-        index_low = row * ny + column
-        index_high = torch.where(row == nx - 1, column, index_low + ny)
-        weight = sign * density
-        deposits.scatter_add_(
-            1, index_low.to(torch.int64).reshape(batch, -1), (weight * (1.0 - frac)).reshape(batch, -1)
-        )
-        deposits.scatter_add_(
-            1, index_high.to(torch.int64).reshape(batch, -1), (weight * frac).reshape(batch, -1)
-        )
+        upper_share = weight * (position - lower)
+        row = torch.remainder(lower, nx).to(index_dtype)  # wrapped into [0, nx)
+        index = torch.add(column, row, alpha=ny).to(torch.int64).reshape(batch, -1)
+        deposits.scatter_add_(1, index, (weight - upper_share).reshape(batch, -1))
+        deposits.scatter_add_(1, index + ny, upper_share.reshape(batch, -1))
+    deposits = deposits.reshape(batch, nx + 1, ny)
+    deposits[:, 0] += deposits[:, nx]
     # Second difference of the cumulative mass = the deposits; one running sum gives bin masses,
     # up to a constant per range line (intervals that wrap past edge 0), fixed by conservation.
-    bins = torch.cumsum(deposits.reshape(batch, nx, ny), dim=1)
-    offset = (mass.sum(dim=1, keepdim=True) - bins.sum(dim=1, keepdim=True)) / nx
+    bins = torch.cumsum(deposits[:, :nx], dim=1)
+    offset = (sigma.sum(dim=1, keepdim=True) - bins.sum(dim=1, keepdim=True)) / nx
     return (bins + offset).to(sigma.dtype)
