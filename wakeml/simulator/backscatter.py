@@ -183,10 +183,9 @@ class Backscatter:
         where = torch.stack(
             ((slope_y - low_y) * (2.0 / span_y) - 1.0, (slope_x - low_x) * (2.0 / span_x) - 1.0), dim=-1
         )
-        read = functional.grid_sample(
-            log_table, where, mode="bilinear", padding_mode="border", align_corners=True
+        return _mixed(
+            tuple(_read_table(log_table, where).exp().unbind(1)), zones, bragg_damping, hydrodynamic
         )
-        return _mixed(tuple(read.exp().unbind(1)), zones, bragg_damping, hydrodynamic)
 
     def _facet_returns(
         self,
@@ -273,6 +272,16 @@ class Backscatter:
             return torch.log(omni.clamp_min(torch.finfo(self.dtype).tiny))
 
         return self.cache.get(("bragg", wind_speed), build)
+
+
+@torch.compiler.disable
+def _read_table(table: Tensor, where: Tensor) -> Tensor:
+    """Bilinear reads of ``table`` (B, C, N, N) at ``where`` (B, rows, n, 2) in [-1, 1]: (B, C, rows, n).
+
+    Kept out of ``sim.compile``: ATen's vectorised kernel is quicker than inductor's
+    decomposition of it (measured at ``standard``).
+    """
+    return functional.grid_sample(table, where, mode="bilinear", padding_mode="border", align_corners=True)
 
 
 def _mixed(
