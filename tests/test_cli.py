@@ -158,7 +158,12 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
     assert (tmp_path / "simulator.csv").read_text().startswith("preset,")
     assert (tmp_path / "wake.csv").read_text().startswith("preset,solver,")
     assert (tmp_path / "data.csv").read_text().startswith("pipeline,")
-    assert "compiled_scene_ms" in text and "new_heading_ms" in text and "batch_8_ms_per_scene" in text
+    assert (
+        "compiled_scene_ms" in text
+        and "every_facet_scene_ms" in text
+        and "new_heading_ms" in text
+        and "batch_8_ms_per_scene" in text
+    )
     printed = capsys.readouterr()
     assert "Machine:" in printed.out
     assert "bench: simulator: no earlier run recorded" in printed.out

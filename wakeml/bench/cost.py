@@ -80,6 +80,10 @@ def bench_preset(
     heavy = _is_heavy(config)
     repeats = max(3, repeats // 5) if heavy else repeats
     warm = median_seconds(one_scene, repeats)
+    every_facet = math.nan
+    if config.resolved_facet_table:
+        direct_simulator = SarSimulator({**settings, "facet_table": 0})
+        every_facet = median_seconds(lambda: one_scene(direct_simulator, record=False), repeats)
     batch = median_seconds(
         lambda: simulator.simulate([dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]),
         1 if heavy else max(2, repeats // 4),
@@ -101,6 +105,7 @@ def bench_preset(
         "grid": f"{config.resolved_grid_size}^2 @ {config.grid_spacing_m:.3f} m",
         "precision": str(config.dtype).replace("torch.", ""),
         "scene_ms": warm * 1e3,
+        "every_facet_scene_ms": every_facet * 1e3,
         "compiled_scene_ms": fused * 1e3,
         "compile_first_call_s": first_call,
         f"batch_{BATCH}_ms_per_scene": batch / BATCH * 1e3,
@@ -250,7 +255,9 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
     lines += [
         "",
         "scene_ms: one scene, every layer and all three variants, median over repeats, spectra cached "
-        "(they depend on wind and incidence, not on the seed), every stage eager; compiled_scene_ms: the "
+        "(they depend on wind and incidence, not on the seed), every stage eager; every_facet_scene_ms: the "
+        "same with sim.facet_table=0 (every pixel's facet evaluated, not read from the table); "
+        "compiled_scene_ms: the "
         "same with sim.compile=true (the per-pixel work fused by torch.compile), once compile_first_call_s "
         f"(compilation included, from the on-disk cache if an earlier process filled it) is paid; "
         f"batch_{BATCH}_ms_per_scene: {BATCH} scenes in one call, per scene (eager); scene_uncached_ms: one "

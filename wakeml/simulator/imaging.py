@@ -16,7 +16,7 @@ from wakeml.seeds import SPECKLE_STREAM, THERMAL_NOISE_STREAM
 from wakeml.simulator.batch import generator
 from wakeml.simulator.config import RadarConfig, SimConfig
 from wakeml.simulator.grid import SimGrid
-from wakeml.simulator.kernels import fused
+from wakeml.simulator.kernels import fused, scene_by_scene
 from wakeml.simulator.plan import NORMALISED
 
 
@@ -70,7 +70,7 @@ class Imaging:
         bunched = nrcs
         if "radial_velocity" in sea:
             shift = bunching.azimuth_displacement(beta, sea["radial_velocity"])
-            bunched = self._bunch(nrcs, shift, spacing)
+            bunched = scene_by_scene(self._bunch, nrcs.shape[0], nrcs, shift, spacing)
         bunched = self.grid.crop(bunched)
         resolved = resolution.resolve_and_resample(bunched, spacing, *self.resolution_m, self.noise_size)
         if echo is not None:

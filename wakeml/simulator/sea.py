@@ -69,16 +69,26 @@ class SeaSynthesis:
         self._hydro_tf = radar.hydrodynamic_mtf(grid.kx, grid.ky, grid.omega, config.radar.relaxation_rate)
 
     def __call__(self, batch: SceneBatch, fields: tuple[str, ...]) -> dict[str, Tensor]:
-        """The requested ``fields`` of every scene, each (B, n, n)."""
+        """The requested ``fields`` of every scene, each (B, n, n).
+
+        Synthesised one scene at a time, like ``wakeml.simulator.kernels.scene_by_scene``: a
+        batch's complex grids stream through memory where one scene's mostly stay in cache
+        (at ``standard``, a batch of 8 cost 1.3 times a single scene per scene).
+        """
         if not fields:
             return {}
+        if len(batch.scenes) == 1:
+            return self._synthesised(batch.scenes, fields)
+        each = [self._synthesised([scene], fields) for scene in batch.scenes]
+        return {name: torch.cat([one[name] for one in each]) for name in each[0]}
+
+    def _synthesised(self, scenes: list[Scene], fields: tuple[str, ...]) -> dict[str, Tensor]:
+        """The requested ``fields`` of ``scenes``, each (len(scenes), n, n)."""
         n = self.grid.size
-        scale = stack([self.amplitude_scale(s) for s in batch.scenes])
+        scale = stack([self.amplitude_scale(s) for s in scenes])
         # float32 normals in every precision: the same seed gives the same sea in float32 and float64.
         if self.sea_draws == "wavenumber":
-            draws = [
-                wavenumber_normals(derive_seed(s.seed, SEA_STREAM), 2, n, self.device) for s in batch.scenes
-            ]
+            draws = [wavenumber_normals(derive_seed(s.seed, SEA_STREAM), 2, n, self.device) for s in scenes]
         else:
             draws = [
                 torch.randn(
@@ -87,7 +97,7 @@ class SeaSynthesis:
                     dtype=torch.float32,
                     device=self.device,
                 )
-                for s in batch.scenes
+                for s in scenes
             ]
         normals = torch.stack(draws).to(self.dtype)
         amplitudes = surface.complex_gaussian(normals) * scale
@@ -102,10 +112,10 @@ class SeaSynthesis:
                 out["elevation"] = torch.fft.ifft2(amplitudes, norm="forward").real
                 continue
             if len(pair) == 1:
-                transfer = stack([self._transfer(pair[0], s.incidence) for s in batch.scenes])
+                transfer = stack([self._transfer(pair[0], s.incidence) for s in scenes])
                 out[pair[0]] = torch.fft.ifft2(amplitudes * transfer, norm="forward").real
                 continue
-            parts = [self._pair_transfer(pair, s.incidence) for s in batch.scenes]
+            parts = [self._pair_transfer(pair, s.incidence) for s in scenes]
             pair_transfer = (stack([p for p, _ in parts]), stack([q for _, q in parts]))
             out.update(
                 zip(pair, surface.paired_fields(amplitudes, mirrored_conj, pair_transfer), strict=True)
