@@ -25,6 +25,7 @@ data_bench:          # streamed data against AlexNet training speed (steps: 0 sk
   compile: true      # stream with sim.compile=true
 training_bench:      # section training: training images/s per experiment, streamed and in memory (training.md)
   experiments: [smoke, stream_cpu]
+  modes: [grid, continuous]   # data.stream.mode: the seed's values, or every parameter drawn from its range
   steps: 6
   workers: [0, 1]
   threads: null

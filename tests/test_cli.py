@@ -149,9 +149,10 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
     ]
     assert main(["bench", *overrides, f"out_dir={tmp_path}"]) == 0
     training = (tmp_path / "training.md").read_text()
-    assert "| smoke | 8 | 227 | train from tensors in memory |" in training
-    assert "| smoke | 8 | 227 | train streaming, 0 workers |" in training
-    assert (tmp_path / "training.csv").read_text().startswith("experiment,batch_size,image_px,pipeline,")
+    assert "| smoke | grid | 8 | 227 | train from tensors in memory |" in training
+    assert "| smoke | grid | 8 | 227 | train streaming, 0 workers |" in training
+    assert "| smoke | continuous | 8 | 227 | train streaming, 0 workers |" in training
+    assert (tmp_path / "training.csv").read_text().startswith("experiment,mode,batch_size,image_px,pipeline,")
     text = (tmp_path / "simulator.md").read_text()
     assert "| fast |" in text and "ratio_to_fft" in text and "far_field_error" in text
     assert "| median | wakeml |" in text and "train streaming, 0 workers" in text

@@ -78,6 +78,10 @@ def test_overrides_arrive_typed():
             r"^training_bench\.experiments = 'nope' is not one of: .*smoke",
         ),
         ("training_bench.workers=[-1]", r"^training_bench\.workers = -1 is outside"),
+        (
+            "training_bench.modes=[random]",
+            r"^training_bench\.modes = 'random' is not one of: grid, continuous",
+        ),
         ("stability.fidelity=best", r"^stability\.fidelity = 'best'"),
         ("fidelity.repeats=0", r"^fidelity\.repeats = 0 is outside"),
         ("fidelity.threads=[]", r"^fidelity\.threads = \[\] must name"),

@@ -93,12 +93,16 @@ class TrainingBenchSettings:
 
     Attributes:
         experiments: ``configs/experiment`` names (none skips the section).
+        modes: the stream's ``data.stream.mode`` values timed: ``grid`` (the seed's values, each
+            wake turned from a cached heading-0 solve) and ``continuous`` (every parameter drawn
+            from its range, every wake solved anew).
         steps: training steps timed per pipeline (0 skips the section).
         workers: DataLoader worker counts timed.
         threads: torch threads the main process trains on (None: all).
     """
 
     experiments: tuple[str, ...] = ("smoke", "stream_cpu")
+    modes: tuple[str, ...] = ("grid", "continuous")
     steps: int = 6
     workers: tuple[int, ...] = (0, 1)
     threads: int | None = None
@@ -107,6 +111,8 @@ class TrainingBenchSettings:
         known = sorted(path.stem for path in (config_dir() / "experiment").glob("*.yaml"))
         for experiment in self.experiments:
             check_choice("training_bench.experiments", experiment, known)
+        for mode in self.modes:
+            check_choice("training_bench.modes", mode, ["grid", "continuous"])
         whole_number("training_bench.steps", self.steps, 0, 100_000)
         for count in self.workers:
             whole_number("training_bench.workers", count, 0, MAX_WORKERS)

@@ -68,16 +68,24 @@ def bench_data(settings: DataBenchSettings, sim: dict[str, Any]) -> list[dict[st
         return pipelines(stream, model, optimiser, settings.steps, list(settings.workers))
 
 
-def bench_training(experiment: str, steps: int, workers: list[int]) -> list[dict[str, Any]]:
+def bench_training(
+    experiment: str, steps: int, workers: list[int], mode: str = "grid"
+) -> list[dict[str, Any]]:
     """Training images per second of ``fit experiment=<experiment>``'s network, optimiser and
-    stream, from batches held in memory and streamed, side by side."""
-    cfg, data, model = prepare([f"experiment={experiment}"])
+    stream (``data.stream.mode=<mode>``), from batches held in memory and streamed, side by side."""
+    cfg, data, model = prepare([f"experiment={experiment}", f"data.stream.mode={mode}"])
     torch.manual_seed(0)
     optimiser = model.configure_optimizers()
     rows = pipelines(data.train_dataset(), model, optimiser, steps, workers, loader_alone=False)
     size = SimConfig.from_mapping(cfg["sim"]).output_size
     return [
-        {"experiment": experiment, "batch_size": data.config.batch_size, "image_px": size, **row}
+        {
+            "experiment": experiment,
+            "mode": mode,
+            "batch_size": data.config.batch_size,
+            "image_px": size,
+            **row,
+        }
         for row in rows
     ]
 
@@ -113,7 +121,8 @@ def write_training(settings: TrainingBenchSettings, out_dir: Path, machine: str)
         rows = [
             row
             for experiment in settings.experiments
-            for row in bench_training(experiment, settings.steps, list(settings.workers))
+            for mode in settings.modes
+            for row in bench_training(experiment, settings.steps, list(settings.workers), mode)
         ]
     lines = [
         f"Machine: {machine}",
@@ -124,6 +133,9 @@ def write_training(settings: TrainingBenchSettings, out_dir: Path, machine: str)
         *rows_markdown(rows),
         "",
         "The main process trains with the threads torch chooses; each DataLoader worker simulates on "
-        "one thread. ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment.",
+        "one thread. mode: the stream's data.stream.mode (grid: the seed's values, each wake turned from "
+        "a cached heading-0 solve; continuous: every speed, heading, wind and incidence drawn from its "
+        "range, every wake solved anew, shared by data.stream.scenes_per_wake scenes). "
+        "ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment and mode.",
     ]
     return write_report(out_dir / "training", lines, rows, machine)
