@@ -149,3 +149,10 @@ def test_a_coarse_preset_draws_the_reference_sea_in_the_band_they_share():
     inside = (signed[:, None] ** 2 + signed[None, :] ** 2).double().sqrt() < 0.9 * 48
     gap = (spectra[96] - fine)[inside].abs().norm() / fine[inside].abs().norm()
     assert float(gap) < 1e-5
+
+
+def test_scaled_complex_gaussian_is_the_complex_gaussian_times_its_scale():
+    normals = torch.randn(3, 2, 8, 8, generator=torch.Generator().manual_seed(5), dtype=torch.float64)
+    scale = torch.rand(8, 8, dtype=torch.float64)
+    expected = surface.complex_gaussian(normals) * scale
+    torch.testing.assert_close(surface.scaled_complex_gaussian(normals, scale * math.sqrt(0.5)), expected)

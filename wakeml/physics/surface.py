@@ -70,6 +70,17 @@ def complex_gaussian(normals: Tensor) -> Tensor:
     return torch.complex(normals[..., 0, :, :], normals[..., 1, :, :]) * math.sqrt(0.5)
 
 
+def scaled_complex_gaussian(normals: Tensor, half_scale: Tensor) -> Tensor:
+    """``complex_gaussian(normals) * amplitude_scale`` with the 1/sqrt(2) folded into the scale:
+    (xi_1 + i xi_2) sqrt(Psi dk^2), one pass over the grid fewer.
+
+    Args:
+        normals: (..., 2, n, n) standard normals.
+        half_scale: ``amplitude_scale`` / sqrt(2), broadcastable to (..., n, n) [m].
+    """
+    return torch.complex(normals[..., 0, :, :], normals[..., 1, :, :]) * half_scale
+
+
 def slope_transfer(kx: Tensor, ky: Tensor) -> tuple[Tensor, Tensor]:
     """Transfer functions of the slopes d zeta/dx <-> i k_x, d zeta/dy <-> i k_y (S17) [rad/m]."""
     return torch.complex(torch.zeros_like(kx), kx), torch.complex(torch.zeros_like(ky), ky)
@@ -117,7 +128,7 @@ def paired_fields(
 ) -> tuple[Tensor, Tensor]:
     """The two real fields of ``pair_transfer`` for amplitudes Z and conj(Z(-k)) = ``mirrored_conj``."""
     p, q = transfer
-    both = torch.fft.ifft2(amplitudes * p + mirrored_conj * q, norm="forward")
+    both = torch.fft.ifft2(torch.addcmul(amplitudes * p, mirrored_conj, q), norm="forward")
     return both.real, both.imag
 
 

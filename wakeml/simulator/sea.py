@@ -85,7 +85,7 @@ class SeaSynthesis:
     def _synthesised(self, scenes: list[Scene], fields: tuple[str, ...]) -> dict[str, Tensor]:
         """The requested ``fields`` of ``scenes``, each (len(scenes), n, n)."""
         n = self.grid.size
-        scale = stack([self.amplitude_scale(s) for s in scenes])
+        half_scale = stack([self._half_amplitude_scale(s) for s in scenes])
         # float32 normals in every precision: the same seed gives the same sea in float32 and float64.
         if self.sea_draws == "wavenumber":
             draws = [wavenumber_normals(derive_seed(s.seed, SEA_STREAM), 2, n, self.device) for s in scenes]
@@ -100,9 +100,12 @@ class SeaSynthesis:
                 for s in scenes
             ]
         normals = torch.stack(draws).to(self.dtype)
-        amplitudes = surface.complex_gaussian(normals) * scale
+        amplitudes = surface.scaled_complex_gaussian(normals, half_scale)
+        # Resolved once here, not again by each pair's product.
         mirrored_conj = (
-            surface.mirror(amplitudes).conj() if any(len(p) == 2 for p in self.field_pairs) else None
+            surface.mirror(amplitudes).conj().resolve_conj()
+            if any(len(p) == 2 for p in self.field_pairs)
+            else None
         )
         out: dict[str, Tensor] = {}
         for pair in self.field_pairs:
@@ -142,6 +145,11 @@ class SeaSynthesis:
 
         depends_on_incidence = "radial_velocity" in pair
         return self.cache.get(("pair", *pair, incidence_deg if depends_on_incidence else None), build)
+
+    def _half_amplitude_scale(self, scene: Scene) -> Tensor:
+        """``amplitude_scale`` / sqrt(2), the factor of the complex normals, cached per wind."""
+        key = ("half_scale", scene.wind_speed, scene.wind_dir)
+        return self.cache.get(key, lambda: self.amplitude_scale(scene) * math.sqrt(0.5))
 
     def amplitude_scale(self, scene: Scene) -> Tensor:
         """sqrt(2 Psi dk^2) [m] of every bin for the scene's wind (S14), cached per wind."""
