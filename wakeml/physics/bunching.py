@@ -46,24 +46,37 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
     density = sigma / width
     high = low + width
     # One row past the last: a deposit on edge nx is one on edge 0, folded back below.
-    deposits = torch.zeros(batch, (nx + 1) * ny, dtype=sigma.dtype, device=sigma.device)
     # Index arithmetic in floating point (exact for integers below 2^24 in float32) is much
     # cheaper than in int64; one conversion per end.
     index_dtype = sigma.dtype if (nx + 1) * ny < 2**24 else torch.float64
     column = torch.arange(ny, dtype=index_dtype, device=sigma.device)
+    indices, shares = [], []
     for end_point, weight in ((low, density), (high, -density)):
         # Edge e_j = j - 1/2 carries index j; a point p lies between edges floor(p + 1/2) and the next.
         position = end_point + 0.5
         lower = torch.floor(position)
         upper_share = weight * (position - lower)
         row = torch.remainder(lower, nx).to(index_dtype)  # wrapped into [0, nx)
-        index = torch.add(column, row, alpha=ny).to(torch.int64).reshape(batch, -1)
-        deposits.scatter_add_(1, index, (weight - upper_share).reshape(batch, -1))
-        deposits.scatter_add_(1, index + ny, upper_share.reshape(batch, -1))
-    deposits = deposits.reshape(batch, nx + 1, ny)
+        indices.append(torch.add(column, row, alpha=ny).to(torch.int64).reshape(batch, -1))
+        shares += [(weight - upper_share).reshape(batch, -1), upper_share.reshape(batch, -1)]
+    deposits = _deposited(batch, (nx + 1) * ny, ny, indices, shares).reshape(batch, nx + 1, ny)
     deposits[:, 0] += deposits[:, nx]
     # Second difference of the cumulative mass = the deposits; one running sum gives bin masses,
     # up to a constant per range line (intervals that wrap past edge 0), fixed by conservation.
     bins = torch.cumsum(deposits[:, :nx], dim=1)
     offset = (sigma.sum(dim=1, keepdim=True) - bins.sum(dim=1, keepdim=True)) / nx
     return (bins + offset).to(sigma.dtype)
+
+
+@torch.compiler.disable
+def _deposited(batch: int, size: int, row: int, indices: list[Tensor], shares: list[Tensor]) -> Tensor:
+    """(batch, size) zeros with shares (lower, upper) of each end added at its index and one row on.
+
+    Kept out of ``sim.compile``: ATen's scatter-add is quicker than inductor's (measured at
+    ``standard``), and the elementwise work on either side still fuses.
+    """
+    deposits = torch.zeros(batch, size, dtype=shares[0].dtype, device=shares[0].device)
+    for end, index in enumerate(indices):
+        deposits.scatter_add_(1, index, shares[2 * end])
+        deposits.scatter_add_(1, index + row, shares[2 * end + 1])
+    return deposits
