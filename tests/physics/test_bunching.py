@@ -61,3 +61,32 @@ def test_zero_range_to_velocity_gives_no_bunching():
     u_r = torch.randn(1, N, N, dtype=torch.float64)
     out = velocity_bunching(sigma, azimuth_displacement(torch.tensor(0.0, dtype=torch.float64), u_r), SPACING)
     assert torch.allclose(out, sigma, rtol=0, atol=1e-13)
+
+
+def _spread_cell_by_cell(sigma: torch.Tensor, shift_cells: torch.Tensor) -> torch.Tensor:
+    """The docstring's mapping done one cell at a time: each cell's edges move by the mean shift of
+    the two cells beside them, and its return spreads uniformly over the periodic bins it covers."""
+    nx, ny = sigma.shape
+    out = torch.zeros_like(sigma)
+    for column in range(ny):
+        for i in range(nx):
+            lower_edge = 0.5 * float(shift_cells[i, column] + shift_cells[i - 1, column])
+            upper_edge = 0.5 * float(shift_cells[(i + 1) % nx, column] + shift_cells[i, column])
+            start, end = i - 0.5 + lower_edge, i + 0.5 + upper_edge
+            low = min(start, end)
+            width = max(abs(end - start), 0.05)
+            density = float(sigma[i, column]) / width
+            for j in range(math.floor(low + 0.5) - 1, math.floor(low + width + 0.5) + 2):
+                overlap = min(low + width, j + 0.5) - max(low, j - 0.5)
+                if overlap > 0:
+                    out[j % nx, column] += density * overlap
+    return out
+
+
+def test_the_bunched_return_is_each_cells_spread_over_the_bins_it_covers():
+    # Shifts of many cells, folds (neighbours crossing) and intervals wrapping past either end.
+    generator = torch.Generator().manual_seed(3)
+    sigma = torch.rand(1, 23, 4, generator=generator, dtype=torch.float64)
+    shift = 6.0 * torch.randn(1, 23, 4, generator=generator, dtype=torch.float64)
+    out = velocity_bunching(sigma, shift * SPACING, SPACING)
+    torch.testing.assert_close(out[0], _spread_cell_by_cell(sigma[0], shift[0]), rtol=0, atol=1e-12)
