@@ -9,7 +9,7 @@ solvers, a scene with a cached wake, and each installed denoiser.
 
 import dataclasses
 import math
-import statistics
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,7 @@ from torch import Tensor
 
 from wakeml import plugins
 from wakeml.bench.metrics import relative_l2
-from wakeml.bench.timing import median_seconds, once_seconds
+from wakeml.bench.timing import once_seconds, quickest_seconds
 from wakeml.errors import ParameterError
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
@@ -47,7 +47,7 @@ def fft_floor_seconds(simulator: SarSimulator, repeats: int) -> float:
         torch.fft.rfft2(field)
         torch.fft.irfft2(half, s=(m, m))
 
-    return median_seconds(work, repeats)
+    return quickest_seconds(work, repeats)
 
 
 BATCH = 8
@@ -79,27 +79,27 @@ def bench_preset(
 
     heavy = _is_heavy(config)
     repeats = max(3, repeats // 5) if heavy else repeats
-    warm = median_seconds(one_scene, repeats)
+    warm = quickest_seconds(one_scene, repeats)
     every_facet = math.nan
     if config.resolved_facet_table:
         direct_simulator = SarSimulator({**settings, "facet_table": 0})
-        every_facet = median_seconds(lambda: one_scene(direct_simulator, record=False), repeats)
-    batch = median_seconds(
+        every_facet = quickest_seconds(lambda: one_scene(direct_simulator, record=False), repeats)
+    batch = quickest_seconds(
         lambda: simulator.simulate([dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]),
         1 if heavy else max(2, repeats // 4),
     )
     cold_simulator = SarSimulator({**settings, "cache_size": 0})
-    cold = median_seconds(
+    cold = quickest_seconds(
         lambda: cold_simulator.simulate(dataclasses.replace(scene, seed=1)), max(3, repeats // 3)
     )
     floor = fft_floor_seconds(simulator, repeats)
     if compiled:
         fused_simulator = SarSimulator({**settings, "compile": True})
         first_call = once_seconds(lambda: one_scene(fused_simulator, record=False))
-        fused = median_seconds(lambda: one_scene(fused_simulator, record=False), repeats)
+        fused = quickest_seconds(lambda: one_scene(fused_simulator, record=False), repeats)
     else:
         first_call = fused = math.nan
-    stages = {s: statistics.median(v) for s, v in stage_times.items()}
+    stages = {s: min(v) for s, v in stage_times.items()}
     return {
         "preset": preset,
         "grid": f"{config.resolved_grid_size}^2 @ {config.grid_spacing_m:.3f} m",
@@ -144,29 +144,31 @@ def bench_wake(
     def one_wake(heading: float = ship_scene.heading) -> dict[str, Tensor]:
         return simulator.wake_solver.solve(hull, speed, heading, simulator.wake_grid, relax)
 
-    wake_s = once_seconds(one_wake)  # for a rotated wake: the heading-0 solve and one rotation
+    start = time.perf_counter()
+    cold_wake = one_wake()  # for a rotated wake: the heading-0 solve and one rotation
+    wake_s = time.perf_counter() - start
     # A direct solve costs the same at any heading: its new-heading cost is its cold cost.
     new_heading_s = (
-        median_seconds(lambda: one_wake(next(headings)), max(1, repeats // 5)) if rotated else wake_s
+        quickest_seconds(lambda: one_wake(next(headings)), max(1, repeats // 5)) if rotated else wake_s
     )
     if solver == "integral" and not rotated:
         error = 0.0  # it is the yardstick itself
     else:
         exact_solver = IntegralWakeSolver(oversampling=simulator.config.wake.integral_oversampling)
         exact = exact_solver.solve(hull, speed, ship_scene.heading, simulator.wake_grid, relax)["elevation"]
-        error = far_field_error(one_wake()["elevation"], exact, simulator, ship_scene.heading)
+        error = far_field_error(cold_wake["elevation"], exact, simulator, ship_scene.heading)
     if _is_heavy(simulator.config):
         repeats = max(3, repeats // 5)
     seeds = iter(range(10**9))
     simulator.simulate(ship_scene)  # the wake is cached from here on
-    with_wake = median_seconds(
+    with_wake = quickest_seconds(
         lambda: simulator.simulate(dataclasses.replace(ship_scene, seed=next(seeds))), repeats
     )
-    without = median_seconds(
+    without = quickest_seconds(
         lambda: simulator.simulate(dataclasses.replace(scene, seed=next(seeds))), repeats
     )
     new_wake = (
-        median_seconds(
+        quickest_seconds(
             lambda: simulator.simulate(
                 dataclasses.replace(ship_scene, seed=next(seeds), heading=next(headings) % 360.0)
             ),
@@ -214,7 +216,7 @@ def bench_denoisers(sim: dict[str, Any], scene: Scene, repeats: int, names: Sequ
             plugins.resolve("denoiser", name)
         except ParameterError:
             continue  # not installed here (e.g. the wakeml-bm3d plugin)
-        lookup = median_seconds(lambda n=name: plugins.build("denoiser", n), 50)
+        lookup = quickest_seconds(lambda n=name: plugins.build("denoiser", n), 50)
         simulator = SarSimulator({**sim, "fidelity": "standard", "denoiser": name})
         seeds = iter(range(10**9))
         stage: list[float] = []
@@ -224,12 +226,12 @@ def bench_denoisers(sim: dict[str, Any], scene: Scene, repeats: int, names: Sequ
             stage.append(simulator.timings["denoise"])
 
         heavy = plugins.resolve("denoiser", name).package != plugins.OWN_PACKAGE
-        median_seconds(one, 2 if heavy else repeats)
+        quickest_seconds(one, 2 if heavy else repeats)
         rows.append(
             {
                 "denoiser": name,
                 "package": plugins.resolve("denoiser", name).package,
-                "denoise_ms_per_scene": statistics.median(stage) * 1e3,
+                "denoise_ms_per_scene": min(stage) * 1e3,
                 "resolve_and_build_us": lookup * 1e6,
             }
         )
@@ -254,7 +256,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
     lines = [f"Machine: {machine}", "", "Scenes without a ship:", "", *rows_markdown(presets)]
     lines += [
         "",
-        "scene_ms: one scene, every layer and all three variants, median over repeats, spectra cached "
+        "scene_ms: one scene, every layer and all three variants, the quickest of the repeats (on a shared "
+        "machine, the call its other tenants disturbed least), spectra cached "
         "(they depend on wind and incidence, not on the seed), every stage eager; every_facet_scene_ms: the "
         "same with sim.facet_table=0 (every pixel's facet evaluated, not read from the table); "
         "compiled_scene_ms: the "
@@ -285,7 +288,7 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
         lines += ["", "Denoisers (standard preset, one 227 x 227 scene):", "", *rows_markdown(denoisers)]
         lines += [
             "",
-            "denoise_ms_per_scene: the denoise stage, median over repeats; resolve_and_build_us: looking the "
+            "denoise_ms_per_scene: the denoise stage, the quickest of the repeats; resolve_and_build_us: looking the "
             "component up by name in the registry and building it, which happens once per simulator.",
         ]
     if data:

@@ -2,7 +2,7 @@
 
 Every configuration simulates the same ship scenes, and with ``sim.sea_draws=wavenumber``
 the same sea, so each can be compared with the ``reference`` preset pixel by pixel. A row
-gives the cost of a scene (median of repeats, the wake cached as a stream reuses it, and
+gives the cost of a scene (the quickest of the repeats, the wake cached as a stream reuses it, and
 the wake itself cold), on one thread and on all, and the error against the reference:
 relative L2 error of the noise-free intensity (the NRCS after velocity bunching and the
 radar's response, on the common output grid) and of the normalised image, and the wake's
@@ -19,7 +19,7 @@ import torch
 
 from wakeml.bench.metrics import mean_relative_l2
 from wakeml.bench.settings import FidelitySettings
-from wakeml.bench.timing import median_seconds, once_seconds, thread_count, torch_threads
+from wakeml.bench.timing import once_seconds, quickest_seconds, thread_count, torch_threads
 from wakeml.bench.wake_measure import transverse_wavelength_m, wake_half_angle_deg
 from wakeml.physics.constants import GRAVITY
 from wakeml.reporting.plots import pyplot, save_figure
@@ -68,7 +68,7 @@ def _cost_ms(
             torch.cuda.synchronize(device)
 
     cold = once_seconds(one)  # the wake is computed here, once
-    warm = median_seconds(one, repeats)
+    warm = quickest_seconds(one, repeats)
     return {"scene_ms": 1e3 * warm, "cold_wake_scene_ms": 1e3 * cold}
 
 
@@ -158,7 +158,7 @@ def fidelity_lines(rows: list[dict[str, Any]], machine: str) -> list[str]:
         "",
         *rows_markdown(rows),
         "",
-        "scene_ms_*: one scene with every layer, its wake cached (median over repeats); cold_wake_scene_ms_*: "
+        "scene_ms_*: one scene with every layer, its wake cached (the quickest of the repeats); cold_wake_scene_ms_*: "
         "the first scene, wake computed; 1t: one thread, Nt: all N, gpu: on the CUDA device when present. intensity_error, image_error: relative L2 "
         "error against reference/integral of the noise-free intensity (the NRCS after velocity bunching and "
         "the response, on the output grid) and of the normalised image, mean over scenes. half_angle_deg: the "

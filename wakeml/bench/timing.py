@@ -2,7 +2,6 @@
 
 import os
 import platform
-import statistics
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -26,15 +25,21 @@ def machine_description() -> str:
     return f"{model}, {os.cpu_count()} logical CPUs{gpu}, torch {torch.__version__}, {torch.get_num_threads()} thread(s)"
 
 
-def median_seconds(fn: Callable[[], Any], repeats: int) -> float:
-    """Median wall time [s] of ``fn`` over ``repeats`` calls, after one warm-up call."""
+def quickest_seconds(fn: Callable[[], Any], repeats: int) -> float:
+    """The quickest wall time [s] of ``fn`` over ``repeats`` calls, after one warm-up call.
+
+    On a shared machine other tenants only ever add time, in bursts that last seconds to
+    minutes; the quickest call is the one they disturbed least, and so the figure that
+    repeats from run to run (the median of a run on a busy host came out up to three times
+    that of a quiet one here).
+    """
     fn()
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return min(times)
 
 
 def once_seconds(fn: Callable[[], Any]) -> float:
