@@ -51,8 +51,8 @@ def test_a_finer_table_comes_closer():
 
 
 def test_a_flat_sea_reads_its_one_facet():
-    simulator = SarSimulator({**SMALL_SIM, "facet_table": 64})
-    backscatter = simulator._backscatter
+    backscatter = SarSimulator({**SMALL_SIM, "facet_table": 64})._backscatter
+    every_pixel = SarSimulator({**SMALL_SIM, "facet_table": 0})._backscatter
     shape = (1, 12, 10)
     flat = torch.zeros(shape)
     args = (
@@ -66,8 +66,8 @@ def test_a_flat_sea_reads_its_one_facet():
         None,
         torch.tensor([[[0.02], [1.1]]]),
     )
-    tabulated = backscatter._tabulated_pixels(*args)
-    direct = backscatter._facet_pixels(*args)
+    tabulated = backscatter._facet_pixels(*args)
+    direct = every_pixel._facet_pixels(*args)
     assert torch.isfinite(tabulated).all()
     torch.testing.assert_close(tabulated, direct, rtol=1e-5, atol=0.0)
 

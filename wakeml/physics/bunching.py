@@ -45,7 +45,6 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
     width = (torch.maximum(start, end) - low).clamp_min(_MIN_WIDTH_CELLS)
     density = sigma / width
     high = low + width
-    # One row past the last: a deposit on edge nx is one on edge 0, folded back below.
     # Index arithmetic in floating point (exact for integers below 2^24 in float32) is much
     # cheaper than in int64; one conversion per end.
     index_dtype = sigma.dtype if (nx + 1) * ny < 2**24 else torch.float64
@@ -59,6 +58,7 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
         row = torch.remainder(lower, nx).to(index_dtype)  # wrapped into [0, nx)
         indices.append(torch.add(column, row, alpha=ny).to(torch.int64).reshape(batch, -1))
         shares += [(weight - upper_share).reshape(batch, -1), upper_share.reshape(batch, -1)]
+    # One row past the last: a deposit on edge nx is one on edge 0, folded back onto it.
     deposits = _deposited(batch, (nx + 1) * ny, ny, indices, shares).reshape(batch, nx + 1, ny)
     deposits[:, 0] += deposits[:, nx]
     # Second difference of the cumulative mass = the deposits; one running sum gives bin masses,

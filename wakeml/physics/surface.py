@@ -67,16 +67,16 @@ def amplitude_scale(psi: Tensor, dk: float) -> Tensor:
 
 def complex_gaussian(normals: Tensor) -> Tensor:
     """c = (xi_1 + i xi_2)/sqrt(2) from a (..., 2, n, n) block of standard normals (S14)."""
-    return torch.complex(normals[..., 0, :, :], normals[..., 1, :, :]) * math.sqrt(0.5)
+    return scaled_complex_gaussian(normals, math.sqrt(0.5))
 
 
-def scaled_complex_gaussian(normals: Tensor, half_scale: Tensor) -> Tensor:
+def scaled_complex_gaussian(normals: Tensor, half_scale: Tensor | float) -> Tensor:
     """``complex_gaussian(normals) * amplitude_scale`` with the 1/sqrt(2) folded into the scale:
     (xi_1 + i xi_2) sqrt(Psi dk^2), one pass over the grid fewer.
 
     Args:
         normals: (..., 2, n, n) standard normals.
-        half_scale: ``amplitude_scale`` / sqrt(2), broadcastable to (..., n, n) [m].
+        half_scale: ``amplitude_scale`` / sqrt(2), broadcastable to (..., n, n) [m] (or a number).
     """
     return torch.complex(normals[..., 0, :, :], normals[..., 1, :, :]) * half_scale
 

@@ -74,8 +74,7 @@ class Backscatter:
         high = math.log(2.0 * self.k_e)
         self._bragg_log_k = (low, (high - low) / (TABLE_POINTS - 1))
         self.facet_table = config.resolved_facet_table
-        pixels = self._tabulated_pixels if self.facet_table else self._facet_pixels
-        self._pixels = fused(pixels, config.compile)
+        self._pixels = fused(self._facet_pixels, config.compile)
 
     def __call__(
         self, batch: SceneBatch, sea: dict[str, Tensor], bragg_damping: Tensor | None = None
@@ -123,7 +122,11 @@ class Backscatter:
         zones: Tensor | None = None,
         bragg_damping: Tensor | None = None,
     ) -> Tensor:
-        """The per-pixel part of ``__call__``, every pixel's facet evaluated: tensors in, sigma0 out.
+        """The per-pixel part of ``__call__``: tensors in, sigma0 out (fused by ``sim.compile``).
+
+        The facets' returns are evaluated at every pixel, or with ``sim.facet_table`` read from
+        a table over the scene's slopes (``_tabulated``); the turbulent damping, the breaking
+        zones' share and the hydrodynamic modulation then act per pixel (``_mixed``).
 
         Args:
             incidence, wind, wind_dir: theta [rad], U10 [m/s], the wind's direction [rad], (B, 1, 1).
@@ -134,33 +137,23 @@ class Backscatter:
             bragg_damping: the fraction of the Bragg spectrum removed (B, rows, n), or None.
         """
         tilt_factor = None if zones is None else zones[:, 1:2]
-        parts = self._facet_returns(
-            incidence, slope_x, slope_y, wind, wind_dir, log_spectra, offsets, tilt_factor
-        )
+
+        def returns(sx: Tensor, sy: Tensor) -> tuple[Tensor, ...]:
+            return self._facet_returns(incidence, sx, sy, wind, wind_dir, log_spectra, offsets, tilt_factor)
+
+        parts = self._tabulated(returns, slope_x, slope_y) if self.facet_table else returns(slope_x, slope_y)
         return _mixed(parts, zones, bragg_damping, hydrodynamic)
 
-    def _tabulated_pixels(
-        self,
-        incidence: Tensor,
-        slope_x: Tensor,
-        slope_y: Tensor,
-        hydrodynamic: Tensor | None,
-        wind: Tensor,
-        wind_dir: Tensor,
-        log_spectra: Tensor,
-        offsets: Tensor | None,
-        zones: Tensor | None = None,
-        bragg_damping: Tensor | None = None,
-    ) -> Tensor:
-        """``_facet_pixels`` with the facets read from a table over each scene's slopes (R6).
+    def _tabulated(
+        self, returns: Callable[[Tensor, Tensor], tuple[Tensor, ...]], slope_x: Tensor, slope_y: Tensor
+    ) -> tuple[Tensor, ...]:
+        """``returns(slope_x, slope_y)`` read from a table over each scene's slopes (R6).
 
         A facet's returns depend on the pixel through its two slopes only; the rest is the
         scene's (wind, look, incidence). So they are evaluated on ``sim.facet_table``^2
         nodes spanning the scene's own slope extents (no cache, so a scene does not depend on
         what came before it) and read back by bilinear interpolation of their logarithm,
         which the tilt makes nearly linear in the slope (``torch.nn.functional.grid_sample``).
-        The turbulent damping, the breaking zones' share and the hydrodynamic modulation act
-        per pixel after the lookup, as in ``_facet_pixels``. Arguments as there.
         """
         nodes = self.facet_table
         unit = torch.linspace(0.0, 1.0, nodes, dtype=slope_x.dtype, device=slope_x.device)
@@ -173,19 +166,13 @@ class Backscatter:
         (low_x, span_x), (low_y, span_y) = extents
         node_x = (low_x + span_x * unit[:, None]).expand(-1, nodes, nodes)
         node_y = (low_y + span_y * unit[None, :]).expand(-1, nodes, nodes)
-        tilt_factor = None if zones is None else zones[:, 1:2]
-        parts = self._facet_returns(
-            incidence, node_x, node_y, wind, wind_dir, log_spectra, offsets, tilt_factor
-        )
         tiny = torch.finfo(slope_x.dtype).tiny
-        log_table = torch.stack([part.clamp_min(tiny).log() for part in parts], dim=1)
+        log_table = torch.stack([part.clamp_min(tiny).log() for part in returns(node_x, node_y)], dim=1)
         # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes.
         where = torch.stack(
             ((slope_y - low_y) * (2.0 / span_y) - 1.0, (slope_x - low_x) * (2.0 / span_x) - 1.0), dim=-1
         )
-        return _mixed(
-            tuple(_read_table(log_table, where).exp().unbind(1)), zones, bragg_damping, hydrodynamic
-        )
+        return tuple(_read_table(log_table, where).exp().unbind(1))
 
     def _facet_returns(
         self,
