@@ -5,18 +5,19 @@ defaults:
   - sim: sar
   - _self_
 
-# sections: which to run, in this order: simulator (the default, a few minutes) | gmf | wake_visibility |
+# sections: which to run, in this order: simulator (the default: cost per preset, wakes, denoisers, FFT floor;
+# about 2-3 min) | gmf | wake_visibility |
 # fidelity | stability | training | preset_accuracy | wake_options; all: every one (hours). Each says before it starts how
 # long its last run took (durations.csv in out_dir).
 sections: [simulator]
-presets: [fast, standard, reference]   # simulator.md, wake.csv, data.csv; []: skip that section
+presets: [fast, standard, reference]   # simulator.md, simulator.csv, wake.csv; []: skip that section
 repeats: 10
 threads: 1
 wakes: true         # also time the wake solvers and a scene with a cached wake
 compiled: true      # also time each preset with sim.compile=true
 denoisers: [median, lee, frost, bm3d]   # the denoise stage of each installed one
 out_dir: benchmarks/results
-data_bench:          # streamed data against AlexNet training speed (steps: 0 skips it)
+data_bench:          # section training: streamed data against AlexNet training speed (training.md, data.csv; steps: 0 skips it)
   fidelity: standard
   batch_size: 16
   steps: 4

@@ -129,8 +129,8 @@ def test_simulate_with_every_ship_feature_records_them_and_marks_the_picture(tmp
 
 
 def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
-    # The quick simulator section and the training one, on the smallest settings: the fast preset,
-    # one repeat, one data step. tests/bench runs the others (stability, GMF, visibility, fidelity,
+    # The quick simulator section and the training one (with the data pipeline), on the smallest
+    # settings: the fast preset, one repeat, one data step. tests/bench runs the others (stability, GMF, visibility, fidelity,
     # accuracy per preset) on their own.
     overrides = [
         "sections=[simulator,training]",
@@ -153,12 +153,13 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
     assert "| smoke | grid | 8 | 227 | train streaming, 0 workers |" in training
     assert "| smoke | continuous | 8 | 227 | train streaming, 0 workers |" in training
     assert (tmp_path / "training.csv").read_text().startswith("experiment,mode,batch_size,image_px,pipeline,")
+    assert "The data pipeline against training" in training and "| DataLoader alone, 0 workers |" in training
+    assert (tmp_path / "data.csv").read_text().startswith("pipeline,")
     text = (tmp_path / "simulator.md").read_text()
     assert "| fast |" in text and "ratio_to_fft" in text and "far_field_error" in text
-    assert "| median | wakeml |" in text and "train streaming, 0 workers" in text
+    assert "| median | wakeml |" in text and "train streaming" not in text
     assert (tmp_path / "simulator.csv").read_text().startswith("preset,")
     assert (tmp_path / "wake.csv").read_text().startswith("preset,solver,")
-    assert (tmp_path / "data.csv").read_text().startswith("pipeline,")
     assert (
         "compiled_scene_ms" in text
         and "every_facet_scene_ms" in text

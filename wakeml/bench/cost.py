@@ -144,8 +144,10 @@ def bench_wake(
     def one_wake(heading: float = ship_scene.heading) -> dict[str, Tensor]:
         return simulator.wake_solver.solve(hull, speed, heading, simulator.wake_grid, relax)
 
+    # The simulator's own solve, so the scenes below find it cached rather than solve it again
+    # (for a rotated wake: the heading-0 solve and one rotation).
     start = time.perf_counter()
-    cold_wake = one_wake()  # for a rotated wake: the heading-0 solve and one rotation
+    cold_wake = simulator.wake(ship_scene)
     wake_s = time.perf_counter() - start
     # A direct solve costs the same at any heading: its new-heading cost is its cold cost.
     new_heading_s = (
@@ -160,7 +162,6 @@ def bench_wake(
     if _is_heavy(simulator.config):
         repeats = max(3, repeats // 5)
     seeds = iter(range(10**9))
-    simulator.simulate(ship_scene)  # the wake is cached from here on
     with_wake = quickest_seconds(
         lambda: simulator.simulate(dataclasses.replace(ship_scene, seed=next(seeds))), repeats
     )
@@ -238,20 +239,17 @@ def bench_denoisers(sim: dict[str, Any], scene: Scene, repeats: int, names: Sequ
     return rows
 
 
-def write_simulator(
-    out_dir: Path, machine: str, presets: Rows, wakes: Rows, denoisers: Rows, data: Rows
-) -> Report:
-    """The simulator section: simulator.md (every table) and a CSV per table but the denoisers':
-    simulator.csv (the presets), wake.csv and data.csv (when measured)."""
-    lines = simulator_lines(machine, presets, wakes, denoisers, data)
+def write_simulator(out_dir: Path, machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -> Report:
+    """The simulator section: simulator.md (every table), simulator.csv (the presets) and, when
+    measured, wake.csv."""
+    lines = simulator_lines(machine, presets, wakes, denoisers)
     report = write_report(out_dir / "simulator", lines, presets, machine)
-    extra = [(name, rows) for name, rows in (("wake.csv", wakes), ("data.csv", data)) if rows]
-    return report.with_files(
-        *(write_text(out_dir / name, rows_csv(rows, machine=machine)) for name, rows in extra)
-    )
+    if not wakes:
+        return report
+    return report.with_files(write_text(out_dir / "wake.csv", rows_csv(wakes, machine=machine)))
 
 
-def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, data: Rows) -> list[str]:
+def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -> list[str]:
     """The simulator section as markdown tables, with the machine named."""
     lines = [f"Machine: {machine}", "", "Scenes without a ship:", "", *rows_markdown(presets)]
     lines += [
@@ -290,18 +288,5 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows, d
             "",
             "denoise_ms_per_scene: the denoise stage, the quickest of the repeats; resolve_and_build_us: looking the "
             "component up by name in the registry and building it, which happens once per simulator.",
-        ]
-    if data:
-        lines += [
-            "",
-            "Data against training (AlexNet, 1 channel, SGD, streamed denoised scenes, sim.compile as "
-            "data_bench.compile):",
-            "",
-            *rows_markdown(data),
-        ]
-        lines += [
-            "",
-            "images_per_s over the same number of steps; the main process trains with the threads torch "
-            "chooses, and each DataLoader worker simulates on one thread.",
         ]
     return lines

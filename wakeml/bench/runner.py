@@ -1,9 +1,10 @@
 """``python -m wakeml bench``'s sections, run in order, each one's report written as it ends.
 
 By default only the quick ``simulator`` section runs (the cost per preset beside its FFT floor,
-the wakes, the denoisers, the data pipeline: ``simulator.md``, a few minutes). The heavy ones,
-the open sea against empirical GMFs, the wake's visibility per input, fidelity, stability,
-training, the accuracy per preset and what each ship feature changes, are named in ``sections`` (``sections=all``: every one).
+the wakes, the denoisers: ``simulator.md``, a few minutes). The heavy ones, the open sea against
+empirical GMFs, the wake's visibility per input, fidelity, stability, training (streamed against
+in memory, and the data pipeline), the accuracy per preset and what each ship feature changes,
+are named in ``sections`` (``sections=all``: every one).
 Before a section starts it is announced with how long it took the last time it ran here
 (``durations.csv`` in ``out_dir``, which each finished section updates). Each section's
 tables and figures go to ``out_dir``, and all name the machine they ran on (the
@@ -25,7 +26,7 @@ from wakeml.bench.gmf import write_gmf
 from wakeml.bench.options import write_wake_options
 from wakeml.bench.settings import BenchSettings
 from wakeml.bench.stability import stability_rows, write_stability
-from wakeml.bench.throughput import bench_data, write_training
+from wakeml.bench.throughput import write_training
 from wakeml.bench.timing import machine_description, torch_threads
 from wakeml.bench.visibility import write_visibility
 from wakeml.reporting.tables import Report
@@ -109,7 +110,9 @@ def run_bench(
                 machine,
                 settings.stability.fidelity,
             ),
-            "training": lambda: write_training(settings.training_bench, out_dir, machine),
+            "training": lambda: write_training(
+                settings.training_bench, settings.data_bench, settings.sim, out_dir, machine
+            ),
             "preset_accuracy": lambda: write_preset_accuracy(
                 settings.preset_accuracy, settings.preset_accuracy_sim, out_dir
             ),
@@ -135,12 +138,12 @@ def _has_work(settings: BenchSettings, section: str) -> bool:
     if section == "simulator":
         return bool(settings.presets)
     if section == "training":
-        return settings.training_bench.enabled
+        return settings.training_bench.enabled or settings.data_bench.steps > 0
     return True
 
 
 def simulator_section(settings: BenchSettings, machine: str) -> Report:
-    """The simulator's cost per preset, its wakes and denoisers, and the data pipeline: ``simulator.md``."""
+    """The simulator's cost per preset beside its FFT floor, its wakes and denoisers: ``simulator.md``."""
     sim, scene, repeats = settings.sim, settings.scene, settings.repeats
     presets = [
         bench_preset(preset, sim, scene, repeats, settings.compiled)
@@ -152,5 +155,4 @@ def simulator_section(settings: BenchSettings, machine: str) -> Report:
         presets=presets,
         wakes=bench_wakes(settings.presets, sim, scene, repeats) if settings.wakes else [],
         denoisers=bench_denoisers(sim, scene, repeats, settings.denoisers),
-        data=bench_data(settings.data_bench, sim) if settings.data_bench.steps else [],
     )

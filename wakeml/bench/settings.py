@@ -59,7 +59,7 @@ def _section(cls: type, prefix: str, values: Mapping[str, Any] | None, **built: 
 
 @dataclass(frozen=True)
 class DataBenchSettings:
-    """``data_bench``: streamed data against AlexNet's training speed, in ``simulator.md``.
+    """``data_bench``: streamed data against AlexNet's training speed, in the training section's ``training.md``.
 
     Attributes:
         fidelity: the preset the streamed scenes are simulated at.

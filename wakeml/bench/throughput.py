@@ -20,7 +20,7 @@ from wakeml.bench.timing import torch_threads
 from wakeml.bench.train_loop import train_batches, train_step
 from wakeml.data.datasets import SceneStream, StreamSampling
 from wakeml.models import alexnet_one_channel
-from wakeml.reporting.tables import Report, rows_markdown, write_report
+from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.simulator import SimConfig
 from wakeml.training.fit import prepare
 
@@ -115,27 +115,58 @@ def pipelines(
     ]
 
 
-def write_training(settings: TrainingBenchSettings, out_dir: Path, machine: str) -> Report:
-    """Training images per second per experiment, streamed and in memory: training.md and training.csv."""
-    with torch_threads(settings.threads):
-        rows = [
-            row
-            for experiment in settings.experiments
-            for mode in settings.modes
-            for row in bench_training(experiment, settings.steps, list(settings.workers), mode)
+def write_training(
+    settings: TrainingBenchSettings, data: DataBenchSettings, sim: dict[str, Any], out_dir: Path, machine: str
+) -> Report:
+    """The training section: images per second per experiment, streamed and in memory (training.md
+    and training.csv), and AlexNet against its data pipeline alone (in training.md, and data.csv).
+
+    Args:
+        settings: the experiments timed (none, or no steps: that table is skipped).
+        data: the data pipeline's table (no steps: skipped).
+        sim: simulator settings under the data pipeline's (its preset replaces theirs).
+        out_dir: where the files go.
+        machine: what it runs on (``wakeml.bench.timing.machine_description``).
+    """
+    rows: list[dict[str, Any]] = []
+    if settings.enabled:
+        with torch_threads(settings.threads):
+            rows = [
+                row
+                for experiment in settings.experiments
+                for mode in settings.modes
+                for row in bench_training(experiment, settings.steps, list(settings.workers), mode)
+            ]
+    pipeline = bench_data(data, sim) if data.steps else []
+    size = SimConfig.from_mapping({**sim, "fidelity": data.fidelity}).output_size
+    lines = [f"Machine: {machine}"]
+    if rows:
+        lines += [
+            "",
+            "Training images per second of each experiment's network, optimiser and stream "
+            f"(the same {settings.steps} steps each), from batches held in memory and streamed:",
+            "",
+            *rows_markdown(rows),
+            "",
+            "The main process trains with the threads torch chooses; each DataLoader worker simulates on "
+            "one thread. mode: the stream's data.stream.mode (grid: the seed's values, each wake turned from "
+            "a cached heading-0 solve; continuous: every speed, heading, wind and incidence drawn from its "
+            "range, every wake solved anew, shared by data.stream.scenes_per_wake scenes). "
+            "ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment and mode.",
         ]
-    lines = [
-        f"Machine: {machine}",
-        "",
-        "Training images per second of each experiment's network, optimiser and stream "
-        f"(the same {settings.steps} steps each), from batches held in memory and streamed:",
-        "",
-        *rows_markdown(rows),
-        "",
-        "The main process trains with the threads torch chooses; each DataLoader worker simulates on "
-        "one thread. mode: the stream's data.stream.mode (grid: the seed's values, each wake turned from "
-        "a cached heading-0 solve; continuous: every speed, heading, wind and incidence drawn from its "
-        "range, every wake solved anew, shared by data.stream.scenes_per_wake scenes). "
-        "ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment and mode.",
-    ]
-    return write_report(out_dir / "training", lines, rows, machine)
+    if pipeline:
+        lines += [
+            "",
+            f"The data pipeline against training (AlexNet at {size} px, 1 channel, SGD, batches of {data.batch_size} "
+            f"denoised `{data.fidelity}` scenes, sim.compile={str(data.compile).lower()}):",
+            "",
+            *rows_markdown(pipeline),
+            "",
+            f"images_per_s over the same {data.steps} steps; the main process trains with the threads torch "
+            "chooses, each DataLoader worker simulates on one thread; DataLoader alone: the stream without "
+            "training.",
+        ]
+    report = write_report(out_dir / "training", lines, rows or pipeline, machine)
+    if not pipeline:
+        return report
+    return report.with_files(write_text(out_dir / "data.csv", rows_csv(pipeline, machine=machine)))
