@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from scipy import special
 from scipy.integrate import quad
 
 from wakeml import plugins
@@ -58,7 +59,7 @@ def test_noisy_mean_equals_the_noise_free_mean():
     assert float(sample.mean() / intensity.mean()) == pytest.approx(1.0, abs=0.01)
 
 
-def test_gamma_speckle_and_small_shape_boost():
+def test_gamma_speckle_and_small_shapes():
     ones = torch.ones(1, 800, 800, dtype=torch.float64)
     sample = speckle.GammaSpeckle(looks=4)(ones, [torch.Generator().manual_seed(2)])
     assert float(sample.var()) == pytest.approx(0.25, rel=0.02)
@@ -66,6 +67,37 @@ def test_gamma_speckle_and_small_shape_boost():
     assert float(small.mean()) == pytest.approx(1.0, abs=0.02)
     assert float(small.var()) == pytest.approx(1 / 0.3, rel=0.05)
     assert (small > 0).all()
+
+
+@pytest.mark.parametrize("concentration", [0.1, 0.3, 1.64, 10.0, 1000.0, 1e4])
+def test_tabulated_gamma_quantile_matches_scipy_over_every_float64_uniform(concentration):
+    # torch's float64 uniforms are k / 2^53: the least and greatest two thousand, and any between.
+    rng = np.random.default_rng(0)
+    k = np.concatenate([np.arange(1, 2000), 2**53 - np.arange(1, 2000), rng.integers(1, 2**53, 100_000)])
+    u = k * 2.0**-53
+    below = u <= 0.5
+    exact = (
+        np.where(
+            below,
+            special.gammaincinv(concentration, u),
+            special.gammainccinv(concentration, (2**53 - k) * 2.0**-53),  # 1 - u, exactly
+        )
+        / concentration
+    )
+    tabulated = speckle.gamma_quantile_table(concentration).quantile(torch.from_numpy(u.copy())).numpy()
+    assert np.abs(tabulated / exact - 1.0).max() < 1e-9
+    assert speckle.gamma_quantile_table(concentration).quantile(torch.zeros(1, dtype=torch.float64)) > 0
+
+
+@pytest.mark.parametrize("concentration", [0.3, 1.64, 10.0])
+def test_gamma_samples_follow_the_gamma_distribution(concentration):
+    sample = speckle.sample_unit_gamma((200_000,), concentration, torch.Generator().manual_seed(5), "cpu")
+    assert sample.dtype == torch.float64 and bool((sample > 0).all())
+    # Kolmogorov-Smirnov distance: 1.36 / sqrt(n) is its 5 % critical value.
+    values = np.sort(sample.numpy())
+    empirical = np.arange(1, values.size + 1) / values.size
+    cdf = special.gammainc(concentration, concentration * values)
+    assert np.abs(empirical - cdf).max() < 1.36 / math.sqrt(values.size)
 
 
 def test_single_look_speckle_is_exponential():

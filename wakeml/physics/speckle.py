@@ -5,6 +5,7 @@ so a scene's noise is the same whatever the working precision or batch. The
 classes are the built-in ``sim.speckle`` components (``wakeml.plugins.contracts.SpeckleModel``).
 """
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -49,26 +50,95 @@ def log_speckle_moments(looks: float) -> tuple[float, float]:
     return float(special.digamma(looks) - math.log(looks)), float(special.polygamma(1, looks))
 
 
+QUANTILE_NODES = 4097
+"""Nodes of the tabulated gamma quantile function (``gamma_quantile_table``): within 1e-9
+(relative) of scipy's over the whole float64 range of the uniform (tested)."""
+
+_LOGIT_LIMIT = math.log(2.0**53 - 1.0)
+"""|logit(u)| at the extremes of torch's float64 uniform draws (k / 2^53, 0 < k < 2^53)."""
+
+
+@dataclass(frozen=True)
+class GammaQuantileTable:
+    """ln Q(u) of unit-mean gamma variables, as a cubic per interval in s = logit(u) = ln u - ln(1 - u).
+
+    In s, ln Q is smooth everywhere and tends to straight lines at both ends
+    (ln Q ~ (ln u)/a near u = 0, and ln Q ~ ln(-ln(1 - u)) near u = 1), so a cubic Hermite
+    interpolant on evenly spaced nodes, through the exact values and slopes, holds it to about
+    1e-10 over the whole float64 range of u.
+
+    Attributes:
+        start: s at the first node.
+        step: spacing of the nodes in s.
+        coefficients: (4, nodes - 1) float64, c0 + c1 r + c2 r^2 + c3 r^3 on each interval, r in [0, 1).
+    """
+
+    start: float
+    step: float
+    coefficients: Tensor
+
+    def quantile(self, uniform: Tensor) -> Tensor:
+        """Q(u) for float64 ``uniform`` in [0, 1) (consumed: its storage is reused)."""
+        intervals = self.coefficients.shape[1]
+        position = (
+            torch.log(uniform)
+            .sub_(torch.log1p(uniform.neg_()))
+            .sub_(self.start)
+            .mul_(1.0 / self.step)
+            .clamp_(0.0, intervals * (1.0 - 1e-15))
+        )
+        index = position.long()
+        r = position.sub_(index)
+        c0, c1, c2, c3 = self.coefficients.to(uniform.device)
+        log_q = (
+            c3.take(index)
+            .mul_(r)
+            .add_(c2.take(index))
+            .mul_(r)
+            .add_(c1.take(index))
+            .mul_(r)
+            .add_(c0.take(index))
+        )
+        return log_q.exp_()
+
+
+@functools.cache
+def gamma_quantile_table(concentration: float, nodes: int = QUANTILE_NODES) -> GammaQuantileTable:
+    """The ``GammaQuantileTable`` of Gamma(shape a, rate a), a = ``concentration``, built once per shape.
+
+    The slope at each node is exact: d ln Q / ds = u (1 - u) / (Q p(Q)), with
+    p(x) = a^a x^(a-1) e^(-a x) / Gamma(a) the unit-mean density.
+    """
+    a = concentration
+    s = np.linspace(-_LOGIT_LIMIT, _LOGIT_LIMIT, nodes)
+    step = float(s[1] - s[0])
+    q = np.empty_like(s)
+    lower = s <= 0
+    q[lower] = special.gammaincinv(a, special.expit(s[lower])) / a
+    q[~lower] = special.gammainccinv(a, special.expit(-s[~lower])) / a
+    log_q = np.log(q)
+    log_q_density = a * math.log(a) + a * log_q - a * q - math.lgamma(a)
+    slope = np.exp(special.log_expit(s) + special.log_expit(-s) - log_q_density) * step
+    f0, f1, d0, d1 = log_q[:-1], log_q[1:], slope[:-1], slope[1:]
+    coefficients = np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1))
+    return GammaQuantileTable(float(s[0]), step, torch.from_numpy(coefficients))
+
+
 def sample_unit_gamma(
     shape: tuple[int, ...], concentration: float, generator: torch.Generator, device: torch.device | str
 ) -> Tensor:
-    """Gamma(shape=concentration, rate=concentration) samples (unit mean), float64.
+    """Gamma(shape=concentration, rate=concentration) samples (unit mean), float64, by inversion.
 
-    Concentrations below 1 use the boost Gamma(a) = Gamma(a + 1) U^(1/a), which
-    keeps the small values accurate (§5); a concentration of exactly 1 (single-look
-    speckle) is the exponential distribution, drawn by inversion, -ln(1 - U) with U uniform
-    on [0, 1): vectorised, it takes about a third of the time of torch's ``exponential_``.
+    One uniform U on [0, 1) per sample, mapped through the quantile function: exactly,
+    -ln(1 - U), for a concentration of 1 (single-look speckle, the exponential distribution);
+    otherwise through ``gamma_quantile_table``. Vectorised, either takes a fraction of the
+    time of torch's samplers (``exponential_``, and ``_standard_gamma``'s rejection loop per
+    element), and small shapes keep their small values, down to the least U (§5).
     """
+    uniform = torch.rand(shape, dtype=torch.float64, device=device, generator=generator)
     if concentration == 1.0:
-        uniform = torch.rand(shape, dtype=torch.float64, device=device, generator=generator)
         return torch.log1p(uniform.neg_()).neg_()
-    boosted = concentration < 1.0
-    alpha = torch.full(shape, concentration + (1.0 if boosted else 0.0), dtype=torch.float64, device=device)
-    draws = torch._standard_gamma(alpha, generator=generator)
-    if boosted:
-        uniform = torch.rand(shape, dtype=torch.float64, device=device, generator=generator)
-        draws = draws * uniform.clamp_min(torch.finfo(torch.float64).tiny) ** (1.0 / concentration)
-    return draws / concentration
+    return gamma_quantile_table(float(concentration)).quantile(uniform)
 
 
 def _per_scene(
