@@ -83,10 +83,22 @@ def _spread_cell_by_cell(sigma: torch.Tensor, shift_cells: torch.Tensor) -> torc
     return out
 
 
-def test_the_bunched_return_is_each_cells_spread_over_the_bins_it_covers():
-    # Shifts of many cells, folds (neighbours crossing) and intervals wrapping past either end.
+@pytest.mark.parametrize("spread_cells", [6.0, 40.0])
+def test_the_bunched_return_is_each_cells_spread_over_the_bins_it_covers(spread_cells):
+    # Shifts of many cells, folds (neighbours crossing) and intervals wrapping past either end;
+    # at 40 cells on 23 rows, intervals that wrap more than once.
     generator = torch.Generator().manual_seed(3)
-    sigma = torch.rand(1, 23, 4, generator=generator, dtype=torch.float64)
-    shift = 6.0 * torch.randn(1, 23, 4, generator=generator, dtype=torch.float64)
+    sigma = torch.rand(2, 23, 4, generator=generator, dtype=torch.float64)
+    shift = spread_cells * torch.randn(2, 23, 4, generator=generator, dtype=torch.float64)
     out = velocity_bunching(sigma, shift * SPACING, SPACING)
-    torch.testing.assert_close(out[0], _spread_cell_by_cell(sigma[0], shift[0]), rtol=0, atol=1e-12)
+    for scene in range(2):
+        expected = _spread_cell_by_cell(sigma[scene], shift[scene])
+        torch.testing.assert_close(out[scene], expected, rtol=0, atol=1e-12)
+
+
+def test_a_shift_that_is_not_finite_is_an_error():
+    sigma = torch.ones(1, 8, 3, dtype=torch.float64)
+    shift = torch.zeros_like(sigma)
+    shift[0, 3, 1] = math.nan
+    with pytest.raises(ValueError, match="not finite"):
+        velocity_bunching(sigma, shift, SPACING)

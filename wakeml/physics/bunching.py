@@ -1,5 +1,7 @@
 """Velocity bunching: the azimuth displacement of moving scatterers (docs/physics.md §4.4)."""
 
+import math
+
 import torch
 from torch import Tensor
 
@@ -35,48 +37,76 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
     Returns:
         (B, Nx, Ny) bunched return per cell, in the unit and dtype of ``sigma``.
     """
-    batch, nx, ny = sigma.shape
+    nx = sigma.shape[1]
     shift = displacement.to(sigma.dtype) / spacing
-    edge_shift = 0.5 * (shift + torch.roll(shift, 1, dims=1))  # at the lower edge of each cell
+    # The shift at the nx + 1 cell edges (periodic): one concatenation where two rolls took two.
+    around = torch.cat((shift[:, -1:], shift, shift[:, :1]), dim=1)
+    edge_shift = 0.5 * (around[:, :-1] + around[:, 1:])
     cell = torch.arange(nx, dtype=sigma.dtype, device=sigma.device)[:, None]
-    start = edge_shift + (cell - 0.5)
-    end = torch.roll(edge_shift, -1, dims=1) + (cell + 0.5)
+    start = edge_shift[:, :nx] + (cell - 0.5)
+    end = edge_shift[:, 1:] + (cell + 0.5)
     low = torch.minimum(start, end)
     width = (torch.maximum(start, end) - low).clamp_min(_MIN_WIDTH_CELLS)
     density = sigma / width
     high = low + width
-    # Index arithmetic in floating point (exact for integers below 2^24 in float32) is much
-    # cheaper than in int64; one conversion per end.
-    index_dtype = sigma.dtype if (nx + 1) * ny < 2**24 else torch.float64
-    column = torch.arange(ny, dtype=index_dtype, device=sigma.device)
-    indices, shares = [], []
+    edges, shares = [], []
     for end_point, weight in ((low, density), (high, -density)):
         # Edge e_j = j - 1/2 carries index j; a point p lies between edges floor(p + 1/2) and the next.
         position = end_point + 0.5
         lower = torch.floor(position)
         upper_share = weight * (position - lower)
-        row = torch.remainder(lower, nx).to(index_dtype)  # wrapped into [0, nx)
-        indices.append(torch.add(column, row, alpha=ny).to(torch.int64).reshape(batch, -1))
-        shares += [(weight - upper_share).reshape(batch, -1), upper_share.reshape(batch, -1)]
-    # One row past the last: a deposit on edge nx is one on edge 0, folded back onto it.
-    deposits = _deposited(batch, (nx + 1) * ny, ny, indices, shares).reshape(batch, nx + 1, ny)
-    deposits[:, 0] += deposits[:, nx]
+        edges.append(lower)
+        shares += [weight - upper_share, upper_share]
     # Second difference of the cumulative mass = the deposits; one running sum gives bin masses,
     # up to a constant per range line (intervals that wrap past edge 0), fixed by conservation.
-    bins = torch.cumsum(deposits[:, :nx], dim=1)
+    bins = torch.cumsum(_deposited(nx, edges, shares), dim=1)
     offset = (sigma.sum(dim=1, keepdim=True) - bins.sum(dim=1, keepdim=True)) / nx
     return (bins + offset).to(sigma.dtype)
 
 
 @torch.compiler.disable
-def _deposited(batch: int, size: int, row: int, indices: list[Tensor], shares: list[Tensor]) -> Tensor:
-    """(batch, size) zeros with shares (lower, upper) of each end added at its index and one row on.
+def _deposited(rows: int, edges: list[Tensor], shares: list[Tensor]) -> Tensor:
+    """(B, rows, Ny) deposits: the shares (lower, upper) of each end added on its edge and the
+    next, edges wrapped periodically onto [0, rows).
 
-    Kept out of ``sim.compile``: ATen's scatter-add is quicker than inductor's (measured at
-    ``standard``), and the elementwise work on either side still fuses.
+    The deposits go into a buffer that spans every edge reached, not wrapped one by one, and
+    the rows outside [0, rows) are then folded back (a few rows, where each one's remainder
+    was a pass over the grid). Kept out of ``sim.compile``: ATen's scatter-add is quicker than
+    inductor's (measured at ``standard``), and the elementwise work on either side still fuses.
+
+    Args:
+        rows: the period in azimuth (dim 1), Nx.
+        edges: per end, the edge each share of it falls on, (B, Nx, Ny), whole numbers as floats.
+        shares: per end, its lower and upper share, each (B, Nx, Ny).
+
+    Raises:
+        ValueError: a shift that is not finite, which would index nowhere.
     """
-    deposits = torch.zeros(batch, size, dtype=shares[0].dtype, device=shares[0].device)
-    for end, index in enumerate(indices):
-        deposits.scatter_add_(1, index, shares[2 * end])
-        deposits.scatter_add_(1, index + row, shares[2 * end + 1])
+    lowest = min(float(edge.amin()) for edge in edges)
+    highest = max(float(edge.amax()) for edge in edges) + 1.0  # the upper share's edge
+    if not (math.isfinite(lowest) and math.isfinite(highest)):
+        raise ValueError("velocity bunching: an azimuth shift is not finite")
+    below = max(0, -int(lowest))
+    batch, _, columns = edges[0].shape
+    span = max(int(highest) + 1, rows) + below
+    flat = torch.zeros(batch, span * columns, dtype=shares[0].dtype, device=shares[0].device)
+    # Flat indices (a scatter along one dim of a 3-d tensor is 1.6 times slower), built in
+    # floating point (exact below 2^24 in float32; cheaper than int64 arithmetic); the upper
+    # shares go through a view one row on, with the same index.
+    index_dtype = edges[0].dtype if span * columns < 2**24 else torch.float64
+    column = torch.arange(columns, dtype=index_dtype, device=flat.device) + below * columns
+    for end, edge in enumerate(edges):
+        index = torch.add(column, edge.to(index_dtype), alpha=columns).to(torch.int64).reshape(batch, -1)
+        flat.scatter_add_(1, index, shares[2 * end].reshape(batch, -1))
+        flat[:, columns:].scatter_add_(1, index, shares[2 * end + 1].reshape(batch, -1))
+    buffer = flat.reshape(batch, span, columns)
+    deposits = buffer[:, below : below + rows]
+    for begin, stop in ((0, below), (below + rows, span)):  # the rows outside, a period at a time
+        for start in range(begin, stop, rows):
+            chunk = buffer[:, start : min(start + rows, stop)]
+            offset = (start - below) % rows  # where the chunk's first edge wraps to
+            head = min(rows - offset, chunk.shape[1])
+            deposits[:, offset : offset + head] += chunk[:, :head]
+            if head < chunk.shape[1]:
+                deposits[:, : chunk.shape[1] - head] += chunk[:, head:]
     return deposits
