@@ -10,7 +10,7 @@ solvers, a scene with a cached wake, and each installed denoiser.
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ from torch import Tensor
 
 from wakeml import plugins
 from wakeml.bench.metrics import relative_l2
-from wakeml.bench.timing import once_seconds, quickest_seconds
+from wakeml.bench.timing import once_seconds, quickest_interleaved, quickest_seconds
 from wakeml.errors import ParameterError
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
@@ -32,8 +32,8 @@ FIGURE_ONE_SHIP = {"ship": "passenger_i", "ship_speed": 8.0, "heading": 45.0}
 """The seed's Figure 1 ship: Passenger Vessel I at 8 m/s, heading 45 deg."""
 
 
-def fft_floor_seconds(simulator: SarSimulator, repeats: int) -> float:
-    """Median time of the FFTs one all-layer scene needs, on the simulator's grid and dtype."""
+def fft_floor_work(simulator: SarSimulator) -> Callable[[], None]:
+    """The FFTs one all-layer scene needs, on the simulator's grid and dtype, as a call to time."""
     n, m = simulator.config.resolved_grid_size, simulator.config.output_size
     complex_dtype = torch.complex128 if simulator.dtype == torch.float64 else torch.complex64
     spectra = torch.randn(1, n, n, dtype=complex_dtype)
@@ -47,7 +47,7 @@ def fft_floor_seconds(simulator: SarSimulator, repeats: int) -> float:
         torch.fft.rfft2(field)
         torch.fft.irfft2(half, s=(m, m))
 
-    return quickest_seconds(work, repeats)
+    return work
 
 
 BATCH = 8
@@ -79,26 +79,28 @@ def bench_preset(
 
     heavy = _is_heavy(config)
     repeats = max(3, repeats // 5) if heavy else repeats
-    warm = quickest_seconds(one_scene, repeats)
-    every_facet = math.nan
+    cold_simulator = SarSimulator({**settings, "cache_size": 0})
+    # Every column timed in turn: the scene, a batch, the scene uncached, its every-facet and
+    # compiled twins and the FFT floor.
+    timed: dict[str, Callable[[], Any]] = {
+        "warm": one_scene,
+        "batch": lambda: simulator.simulate(
+            [dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]
+        ),
+        "cold": lambda: cold_simulator.simulate(dataclasses.replace(scene, seed=1)),
+        "floor": fft_floor_work(simulator),
+    }
     if config.resolved_facet_table:
         direct_simulator = SarSimulator({**settings, "facet_table": 0})
-        every_facet = quickest_seconds(lambda: one_scene(direct_simulator, record=False), repeats)
-    batch = quickest_seconds(
-        lambda: simulator.simulate([dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]),
-        1 if heavy else max(2, repeats // 4),
-    )
-    cold_simulator = SarSimulator({**settings, "cache_size": 0})
-    cold = quickest_seconds(
-        lambda: cold_simulator.simulate(dataclasses.replace(scene, seed=1)), max(3, repeats // 3)
-    )
-    floor = fft_floor_seconds(simulator, repeats)
+        timed["every_facet"] = lambda: one_scene(direct_simulator, record=False)
+    first_call = math.nan
     if compiled:
         fused_simulator = SarSimulator({**settings, "compile": True})
         first_call = once_seconds(lambda: one_scene(fused_simulator, record=False))
-        fused = quickest_seconds(lambda: one_scene(fused_simulator, record=False), repeats)
-    else:
-        first_call = fused = math.nan
+        timed["fused"] = lambda: one_scene(fused_simulator, record=False)
+    quickest = quickest_interleaved(timed, repeats)
+    warm, batch, cold, floor = (quickest[name] for name in ("warm", "batch", "cold", "floor"))
+    every_facet, fused = quickest.get("every_facet", math.nan), quickest.get("fused", math.nan)
     stages = {s: min(v) for s, v in stage_times.items()}
     return {
         "preset": preset,
@@ -162,22 +164,18 @@ def bench_wake(
     if _is_heavy(simulator.config):
         repeats = max(3, repeats // 5)
     seeds = iter(range(10**9))
-    with_wake = quickest_seconds(
-        lambda: simulator.simulate(dataclasses.replace(ship_scene, seed=next(seeds))), repeats
-    )
-    without = quickest_seconds(
-        lambda: simulator.simulate(dataclasses.replace(scene, seed=next(seeds))), repeats
-    )
-    new_wake = (
-        quickest_seconds(
-            lambda: simulator.simulate(
-                dataclasses.replace(ship_scene, seed=next(seeds), heading=next(headings) % 360.0)
-            ),
-            max(1, repeats // 3),
+    # The scenes timed in turn, so their ratio is measured side by side.
+    timed: dict[str, Callable[[], Any]] = {
+        "with_wake": lambda: simulator.simulate(dataclasses.replace(ship_scene, seed=next(seeds))),
+        "without": lambda: simulator.simulate(dataclasses.replace(scene, seed=next(seeds))),
+    }
+    if rotated:
+        timed["new_wake"] = lambda: simulator.simulate(
+            dataclasses.replace(ship_scene, seed=next(seeds), heading=next(headings) % 360.0)
         )
-        if rotated
-        else without + wake_s
-    )
+    quickest = quickest_interleaved(timed, repeats)
+    with_wake, without = quickest["with_wake"], quickest["without"]
+    new_wake = quickest["new_wake"] if rotated else without + wake_s
     label = solver + (f" (pad {simulator.config.wake.fft_pad})" if solver == "fft" else "")
     return {
         "preset": preset,
@@ -254,6 +252,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -
     lines = [f"Machine: {machine}", "", "Scenes without a ship:", "", *rows_markdown(presets)]
     lines += [
         "",
+        "Every timed column of a row is timed in turn, a call of each per round, so a burst from another "
+        "tenant falls on all of them alike and their ratios are side by side. "
         "scene_ms: one scene, every layer and all three variants, the quickest of the repeats (on a shared "
         "machine, the call its other tenants disturbed least), spectra cached "
         "(they depend on wind and incidence, not on the seed), every stage eager; every_facet_scene_ms: the "

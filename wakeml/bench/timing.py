@@ -3,7 +3,7 @@
 import os
 import platform
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -33,13 +33,27 @@ def quickest_seconds(fn: Callable[[], Any], repeats: int) -> float:
     repeats from run to run (the median of a run on a busy host came out up to three times
     that of a quiet one here).
     """
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
+    return quickest_interleaved({"": fn}, repeats)[""]
+
+
+def quickest_interleaved(fns: Mapping[str, Callable[[], Any]], repeats: int) -> dict[str, float]:
+    """The quickest wall time [s] of each of ``fns`` over ``repeats`` rounds that call each once
+    in turn, after one warm-up call of each.
+
+    Timed in turn rather than one after the other, a burst from another tenant falls on all
+    of them alike, so their ratios are measured side by side (timed one block after another,
+    one scene's quickest came out a third above the same scene's in a later block of one
+    run here).
+    """
+    for fn in fns.values():
         fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: min(values) for name, values in times.items()}
 
 
 def once_seconds(fn: Callable[[], Any]) -> float:
