@@ -223,11 +223,12 @@ class SarSimulator:
 
     # ---------------------------------------------------------------- stages
     def _run_sea(self, run: _Run) -> None:
-        sea = self._sea(run.batch, run.plan.sea_fields)
-        if "elevation" in sea:
-            run.layers["sea_elevation"] = sea["elevation"]
+        each = self._sea(run.batch, run.plan.sea_fields)
+        if "elevation" in each[0]:
+            elevation = [one["elevation"] for one in each]
+            run.layers["sea_elevation"] = elevation[0] if len(each) == 1 else torch.cat(elevation)
         # The radar needs slopes and velocities only, continued over the azimuth margins.
-        sea = {name: self.grid.extend(values) for name, values in sea.items() if name != "elevation"}
+        sea = {name: self.grid.extend([one[name] for one in each]) for name in each[0] if name != "elevation"}
         run.sea = add_wake(sea, run.wake, run.batch.incidence) if run.wake is not None else sea
 
     def _run_nrcs(self, run: _Run) -> None:

@@ -1,6 +1,7 @@
 """The internal grid: its wavenumbers, the band it carries and its azimuth margins (docs/physics.md §2.3)."""
 
 import math
+from collections.abc import Sequence
 
 import torch
 from torch import Tensor
@@ -45,14 +46,29 @@ class SimGrid:
         self.margin = math.ceil(config.radar.bunching_margin_m / spacing) if config.radar.bunches else 0
         self.wake_grid = WakeGrid(n, spacing, dtype, str(device), self.margin)
 
-    def extend(self, field: Tensor) -> Tensor:
-        """A periodic (B, n, n) field continued over the azimuth margins (dim 1)."""
+    def extend(self, field: Tensor | Sequence[Tensor]) -> Tensor:
+        """A periodic (B, n, n) field continued over the azimuth margins (dim 1).
+
+        Given the field's scenes apart (a sequence of (b, n, n) parts), each is continued
+        straight into the batch's extended grid: one copy, where joining them first was two.
+        """
+        parts = [field] if isinstance(field, Tensor) else list(field)
         m = self.margin
         if m == 0:
-            return field
-        rows = field.shape[1]
+            return parts[0] if len(parts) == 1 else torch.cat(parts)
+        rows = parts[0].shape[1]
         if m <= rows:
-            return torch.cat([field[:, rows - m :], field, field[:, :m]], dim=1)
+            first = parts[0]
+            out = first.new_empty((sum(p.shape[0] for p in parts), rows + 2 * m, *first.shape[2:]))
+            start = 0
+            for part in parts:
+                scenes = out[start : start + part.shape[0]]
+                scenes[:, :m] = part[:, rows - m :]
+                scenes[:, m : m + rows] = part
+                scenes[:, m + rows :] = part[:, :m]
+                start += part.shape[0]
+            return out
+        field = parts[0] if len(parts) == 1 else torch.cat(parts)
         reps = math.ceil(m / rows)
         tiled = torch.cat([field] * (2 * reps + 1), dim=1)
         start = reps * rows - m

@@ -68,19 +68,17 @@ class SeaSynthesis:
         self._slope_tf = surface.slope_transfer(grid.kx, grid.ky)
         self._hydro_tf = radar.hydrodynamic_mtf(grid.kx, grid.ky, grid.omega, config.radar.relaxation_rate)
 
-    def __call__(self, batch: SceneBatch, fields: tuple[str, ...]) -> dict[str, Tensor]:
-        """The requested ``fields`` of every scene, each (B, n, n).
+    def __call__(self, batch: SceneBatch, fields: tuple[str, ...]) -> list[dict[str, Tensor]]:
+        """The requested ``fields`` of each scene, each (1, n, n), a dict per scene.
 
         Synthesised one scene at a time, like ``wakeml.simulator.kernels.scene_by_scene``: a
         batch's complex grids stream through memory where one scene's mostly stay in cache
-        (at ``standard``, a batch of 8 cost 1.3 times a single scene per scene).
+        (at ``standard``, a batch of 8 cost 1.3 times a single scene per scene). The caller
+        joins them, so that continuing them over the margins is the one copy into the batch.
         """
         if not fields:
-            return {}
-        if len(batch.scenes) == 1:
-            return self._synthesised(batch.scenes, fields)
-        each = [self._synthesised([scene], fields) for scene in batch.scenes]
-        return {name: torch.cat([one[name] for one in each]) for name in each[0]}
+            return [{} for _ in batch.scenes]
+        return [self._synthesised([scene], fields) for scene in batch.scenes]
 
     def _synthesised(self, scenes: list[Scene], fields: tuple[str, ...]) -> dict[str, Tensor]:
         """The requested ``fields`` of ``scenes``, each (len(scenes), n, n)."""
