@@ -244,6 +244,10 @@ class SimConfig:
             filter with ``torch.compile`` (``wakeml.simulator.kernels``): a few seconds of
             compilation once per process (cached on disk across processes), then several
             times quicker. Off, every stage runs eagerly; the two agree to float rounding.
+        reuse_memory: keep freed memory in the process's heap for reuse rather than return it
+            to the system (``wakeml.simulator.memory``; glibc only, process-wide): a scene's
+            large temporaries then no longer fault their pages in anew, about 0.8 times the
+            time of a scene; the process keeps the memory of its largest moment.
         ship_echo: image the ship itself, displaced in azimuth by its line-of-sight speed
             (``wakeml.physics.ship_echo``); off in the seed's experiments.
         turbulent_wake: damp the Bragg waves in a band behind the hull
@@ -272,6 +276,7 @@ class SimConfig:
     sea_draws: str = "grid"
     noise_grid: str = "native"
     compile: bool = False
+    reuse_memory: bool = True
     ship_echo: bool = False
     turbulent_wake: bool = False
 
@@ -285,6 +290,7 @@ class SimConfig:
         check_choice("sim.sea_draws", self.sea_draws, ["grid", "wavenumber"])
         check_choice("sim.noise_grid", self.noise_grid, ["native", "output"])
         flag("sim.compile", self.compile)
+        flag("sim.reuse_memory", self.reuse_memory)
         if self.grid_size is not None:
             check_range("sim.grid_size", self.grid_size, 64, 4096)
         if self.precision is not None:

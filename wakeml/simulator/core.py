@@ -35,6 +35,7 @@ from wakeml.simulator.imaging import (
     speckle_generators,
 )
 from wakeml.simulator.kernels import fused, scene_by_scene
+from wakeml.simulator.memory import reuse_freed_memory
 from wakeml.simulator.plan import Plan
 from wakeml.simulator.sea import SeaSynthesis, add_wake
 from wakeml.simulator.ship import ShipEcho, bragg_damping, capped_wake
@@ -90,6 +91,8 @@ class SarSimulator:
         self.config = config
         self.device = torch.device(device)
         self.dtype = config.dtype
+        if config.reuse_memory and self.device.type == "cpu":
+            reuse_freed_memory()
         spectrum = plugins.build("spectrum", config.spectrum, config.component_params(config.spectrum))
         spreading = plugins.build("spreading", config.spreading, config.component_params(config.spreading))
         bragg_spectrum = (
