@@ -8,7 +8,7 @@ but for the DataLoader alone, with each ``fit`` experiment's own network, optimi
 
 import itertools
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +26,10 @@ from wakeml.training.fit import prepare
 
 Batches = Iterable[tuple[torch.Tensor, ...]]
 
+HELD_FROM = 1_000_000
+"""The first batch of the stream held in memory: far past any the streamed steps reach, so
+their scenes (and in a continuous stream, their wakes) are not the held ones, cached."""
+
 
 def train_rate(
     batches: Batches, count: int, model: torch.nn.Module, optimiser: torch.optim.Optimizer
@@ -37,6 +41,32 @@ def train_rate(
     start = time.perf_counter()
     seen = train_batches(model, optimiser, itertools.islice(iterator, count))
     return seen / (time.perf_counter() - start)
+
+
+def interleaved_train_rates(
+    sources: Mapping[str, Batches], count: int, model: torch.nn.Module, optimiser: torch.optim.Optimizer
+) -> dict[str, float]:
+    """Images per second of ``count`` training steps over each of ``sources``, a step of each in
+    turn (after one warm-up step of each), so a burst from another tenant falls on all alike.
+
+    A step's time includes drawing its batch, which for a stream simulated in this process
+    is the simulation. (A DataLoader worker keeps simulating between the steps, so streams
+    with workers are timed in blocks instead.)
+    """
+    iterators = {name: iter(batches) for name, batches in sources.items()}
+    for iterator in iterators.values():
+        images, labels, *_ = next(iterator)
+        train_step(model, optimiser, images, labels)
+    seen = dict.fromkeys(iterators, 0)
+    spent = dict.fromkeys(iterators, 0.0)
+    for _ in range(count):
+        for name, iterator in iterators.items():
+            start = time.perf_counter()
+            images, labels, *_ = next(iterator)
+            train_step(model, optimiser, images, labels)
+            spent[name] += time.perf_counter() - start
+            seen[name] += len(labels)
+    return {name: seen[name] / spent[name] for name in iterators}
 
 
 def load_rate(batches: Batches, count: int) -> float:
@@ -99,13 +129,27 @@ def pipelines(
     loader_alone: bool = True,
 ) -> list[dict[str, Any]]:
     """Training from ``steps + 1`` batches held in memory, then streamed by a DataLoader with each of
-    ``workers`` (and, with ``loader_alone``, the DataLoader without training): a row each."""
-    held = [stream.batch(b) for b in range(steps + 1)]
-    in_memory = train_rate(held, steps, model, optimiser)
+    ``workers`` (and, with ``loader_alone``, the DataLoader without training): a row each.
+
+    With 0 among ``workers``, the in-memory and the 0-worker streamed steps are timed in turn
+    (``interleaved_train_rates``), so that ratio is side by side; the others in blocks.
+    """
+    # Held batches from far along the stream: the streamed steps then meet no wake those cached.
+    held = [stream.batch(HELD_FROM + b) for b in range(steps + 1)]
+    in_process = DataLoader(stream, batch_size=None, num_workers=0)
+    if 0 in workers:
+        paired = interleaved_train_rates({"memory": held, "stream": in_process}, steps, model, optimiser)
+    else:
+        paired = {"memory": train_rate(held, steps, model, optimiser)}
+    in_memory = paired["memory"]
     rates = [("train from tensors in memory", in_memory)]
     for count in workers:
-        loader = DataLoader(stream, batch_size=None, num_workers=count)
-        rates.append((f"train streaming, {count} workers", train_rate(loader, steps, model, optimiser)))
+        if count == 0:
+            rate = paired["stream"]
+        else:
+            loader = DataLoader(stream, batch_size=None, num_workers=count)
+            rate = train_rate(loader, steps, model, optimiser)
+        rates.append((f"train streaming, {count} workers", rate))
     for count in workers if loader_alone else []:
         loader = DataLoader(stream, batch_size=None, num_workers=count)
         rates.append((f"DataLoader alone, {count} workers", load_rate(loader, steps)))
