@@ -398,3 +398,14 @@ def test_breaking_zones_return_more_looking_upwind_than_downwind(small_sim):
         return levels[0] / levels[1]
 
     assert up_over_down(True) > up_over_down(False) * 1.01
+
+
+def test_forgetting_wakes_keeps_the_heading_zero_solves(monkeypatch):
+    simulator = SarSimulator({**SMALL_SIM, "wake": {"solver": "fft", "rotate": True}})
+    scene = Scene(ship="fishing_i", ship_speed=4.0, heading=30.0)
+    first = simulator.wake(scene)["elevation"]
+    simulator.forget_wakes()
+    # The heading is turned again from the kept heading-0 solve, not solved again.
+    solver = simulator.wake_solver
+    monkeypatch.setattr(type(solver.base), "solve", lambda *args, **kwargs: pytest.fail("solved again"))
+    assert torch.equal(simulator.wake(scene)["elevation"], first)

@@ -21,7 +21,7 @@ from wakeml.bench.train_loop import train_batches, train_step
 from wakeml.data.datasets import SceneStream, StreamSampling
 from wakeml.models import alexnet_one_channel
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
-from wakeml.simulator import SimConfig
+from wakeml.simulator import SarSimulator, SimConfig, get_simulator
 from wakeml.training.fit import prepare
 
 Batches = Iterable[tuple[torch.Tensor, ...]]
@@ -41,6 +41,17 @@ def train_rate(
     start = time.perf_counter()
     seen = train_batches(model, optimiser, itertools.islice(iterator, count))
     return seen / (time.perf_counter() - start)
+
+
+def steady_stream(stream: SceneStream, batches: int) -> None:
+    """Draw the stream's first ``batches`` batches, then forget each heading's wake: the heading-0
+    solves of a rotated wake solver stay, as in a long grid-mode run, where the grid's 60
+    (ship, speed) pairs are solved once and every heading after is a rotation."""
+    for b in range(batches):
+        stream.batch(b)
+    simulator = get_simulator(stream.sim, stream.device)
+    if isinstance(simulator, SarSimulator):
+        simulator.forget_wakes()
 
 
 def interleaved_train_rates(
@@ -106,7 +117,9 @@ def bench_training(
     cfg, data, model = prepare([f"experiment={experiment}", f"data.stream.mode={mode}"])
     torch.manual_seed(0)
     optimiser = model.configure_optimizers()
-    rows = pipelines(data.train_dataset(), model, optimiser, steps, workers, loader_alone=False)
+    rows = pipelines(
+        data.train_dataset(), model, optimiser, steps, workers, loader_alone=False, steady=mode == "grid"
+    )
     size = SimConfig.from_mapping(cfg["sim"]).output_size
     return [
         {
@@ -127,15 +140,23 @@ def pipelines(
     steps: int,
     workers: list[int],
     loader_alone: bool = True,
+    steady: bool = True,
 ) -> list[dict[str, Any]]:
     """Training from ``steps + 1`` batches held in memory, then streamed by a DataLoader with each of
     ``workers`` (and, with ``loader_alone``, the DataLoader without training): a row each.
 
     With 0 among ``workers``, the in-memory and the 0-worker streamed steps are timed in turn
     (``interleaved_train_rates``), so that ratio is side by side; the others in blocks.
+
+    Args:
+        steady: start the streams as a long grid-mode run stands: its (few) heading-0 wakes
+            solved, each heading still turned anew (``steady_stream``). False for a continuous
+            stream, whose every wake is new in a long run too.
     """
     # Held batches from far along the stream: the streamed steps then meet no wake those cached.
     held = [stream.batch(HELD_FROM + b) for b in range(steps + 1)]
+    if steady:
+        steady_stream(stream, steps + 1 + 2 * max(workers, default=0))
     in_process = DataLoader(stream, batch_size=None, num_workers=0)
     if 0 in workers:
         paired = interleaved_train_rates({"memory": held, "stream": in_process}, steps, model, optimiser)

@@ -25,6 +25,10 @@ class LruCache(Generic[Value]):
     def __len__(self) -> int:
         return len(self._values)
 
+    def clear(self) -> None:
+        """Drop every kept value."""
+        self._values.clear()
+
     def get(self, key: Hashable, build: Callable[[], Value]) -> Value:
         """The value of ``key``, built by ``build()`` if it is not kept."""
         if key in self._values:

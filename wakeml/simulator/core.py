@@ -298,6 +298,12 @@ class SarSimulator:
         ship = SHIPS[scene.ship]
         return Hull(ship.length, ship.beam, ship.draft, self.config.wake.hull_form)
 
+    def forget_wakes(self) -> None:
+        """Drop the cached wakes of each (ship, speed, heading); a rotated solver keeps its own
+        heading-0 solves. What a long grid-mode stream has cached, from a short one's caches:
+        the benchmark's streams start from there."""
+        self._wakes.clear()
+
     def wake(self, scene: Scene) -> dict[str, Tensor]:
         """The scene ship's wake fields on the wake grid (``wakeml.simulator.wake.WAKE_FIELDS``), cached.
 
