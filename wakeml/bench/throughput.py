@@ -217,7 +217,11 @@ def write_training(
             "one thread. mode: the stream's data.stream.mode (grid: the seed's values, each wake turned from "
             "a cached heading-0 solve; continuous: every speed, heading, wind and incidence drawn from its "
             "range, every wake solved anew, shared by data.stream.scenes_per_wake scenes). "
-            "ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment and mode.",
+            "ratio_to_in_memory: the streamed rate over the in-memory rate of the same experiment and mode. "
+            "The in-memory and the 0-worker streamed steps are timed in turn (side by side), streams with "
+            "workers in blocks; the held batches come from far along the stream, so no streamed scene is "
+            "cached; a grid stream starts with its heading-0 wakes solved (each heading turned anew), as a "
+            "long run stands, a continuous one cold.",
         ]
     if pipeline:
         lines += [
