@@ -17,7 +17,7 @@ from torch.utils.data import DataLoader
 
 from wakeml.bench.settings import DataBenchSettings, TrainingBenchSettings
 from wakeml.bench.timing import torch_threads
-from wakeml.bench.train_loop import train_batches, train_step
+from wakeml.bench.train_loop import train_step
 from wakeml.data.datasets import SceneStream, StreamSampling
 from wakeml.models import alexnet_one_channel
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
@@ -35,12 +35,7 @@ def train_rate(
     batches: Batches, count: int, model: torch.nn.Module, optimiser: torch.optim.Optimizer
 ) -> float:
     """Images per second of ``count`` training steps over ``batches`` (after one warm-up step)."""
-    iterator = iter(batches)
-    images, labels, *_ = next(iterator)
-    train_step(model, optimiser, images, labels)
-    start = time.perf_counter()
-    seen = train_batches(model, optimiser, itertools.islice(iterator, count))
-    return seen / (time.perf_counter() - start)
+    return interleaved_train_rates({"": batches}, count, model, optimiser)[""]
 
 
 def steady_stream(stream: SceneStream, batches: int) -> None:
@@ -157,8 +152,8 @@ def pipelines(
     held = [stream.batch(HELD_FROM + b) for b in range(steps + 1)]
     if steady:
         steady_stream(stream, steps + 1 + 2 * max(workers, default=0))
-    in_process = DataLoader(stream, batch_size=None, num_workers=0)
     if 0 in workers:
+        in_process = DataLoader(stream, batch_size=None, num_workers=0)
         paired = interleaved_train_rates({"memory": held, "stream": in_process}, steps, model, optimiser)
     else:
         paired = {"memory": train_rate(held, steps, model, optimiser)}
