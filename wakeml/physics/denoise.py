@@ -6,8 +6,6 @@ replicates it, ``wrap`` is periodic and ``constant`` pads with zeros. The
 classes are the built-in ``sim.denoiser`` components (``wakeml.plugins.contracts.Denoiser``).
 """
 
-import functools
-import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -16,6 +14,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from wakeml.errors import ParameterError, check_choice, check_range
+from wakeml.physics.median import median_of_padded
 from wakeml.plugins.contracts import NoiseStatistics
 
 BorderMode = Literal["reflect", "mirror", "nearest", "wrap", "constant"]
@@ -53,80 +52,15 @@ def _check_size(size: int) -> int:
     return size // 2
 
 
-def _batcher_network(n: int) -> list[tuple[int, int]]:
-    """Comparators (i, j), i < j, of Batcher's odd-even merge sort of n = 2^m wires."""
-    pairs = []
-    p = 1
-    while p < n:
-        k = p
-        while k >= 1:
-            for j in range(k % p, n - k, 2 * k):
-                for i in range(min(k, n - j - k)):
-                    if (i + j) // (2 * p) == (i + j + k) // (2 * p):
-                        pairs.append((i + j, i + j + k))
-            k //= 2
-        p *= 2
-    return pairs
-
-
-@functools.cache
-def _median_network(count: int) -> tuple[int, int, tuple[tuple[int, int], ...]]:
-    """A selection network for the median of ``count`` (odd) values.
-
-    The values are padded to a power of two with -inf below and +inf above so
-    that the median lands on a known wire; comparators that cannot reach that
-    wire are pruned.
-
-    Returns:
-        (number of -inf pads, total wires, comparators).
-    """
-    wires = 1 << (count - 1).bit_length()
-    below = (wires - count) // 2
-    target = below + count // 2
-    needed, kept = {target}, []
-    for a, b in reversed(_batcher_network(wires)):
-        if a in needed or b in needed:
-            kept.append((a, b))
-            needed |= {a, b}
-    return below, wires, tuple(reversed(kept))
-
-
-@torch.compiler.disable
-def _median_network_outside_compilation(count: int) -> tuple[int, int, tuple[tuple[int, int], ...]]:
-    # Under torch.compile (sim.compile) the cache is looked up eagerly, not traced through.
-    return _median_network(count)
-
-
 def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect") -> Tensor:
     """size x size median (D0); equals ``scipy.ndimage.median_filter(size=size, mode=mode)``.
 
-    Runs a pruned sorting network of elementwise min/max over the window's
-    shifted planes, which is several times faster than sorting every window.
+    Runs a network of elementwise minima and maxima whose column sorts and
+    merges are shared by neighbouring windows (``wakeml.physics.median``).
     """
     radius = _check_size(size)
-    padded = pad_image(image, radius, mode)
     height, width = image.shape[-2:]
-    planes: list[Tensor | float] = [
-        padded[..., i : i + height, j : j + width] for i in range(size) for j in range(size)
-    ]
-    below, wires, network = _median_network_outside_compilation(size * size)
-    planes = [-math.inf] * below + planes + [math.inf] * (wires - below - size * size)
-    for a, b in network:
-        low, high = planes[a], planes[b]
-        if isinstance(low, float) and isinstance(high, float):
-            planes[a], planes[b] = min(low, high), max(low, high)
-        elif isinstance(low, float):
-            # A pad against data: -inf stays below it; +inf swaps above it.
-            if low > 0:
-                planes[a], planes[b] = high, low
-        elif isinstance(high, float):
-            if high < 0:
-                planes[a], planes[b] = high, low
-        else:
-            planes[a], planes[b] = torch.minimum(low, high), torch.maximum(low, high)
-    middle = planes[below + size * size // 2]
-    assert isinstance(middle, Tensor)
-    return middle.contiguous()
+    return median_of_padded(pad_image(image, radius, mode), size, height, width)
 
 
 def local_mean_and_variance(image: Tensor, size: int, mode: BorderMode = "reflect") -> tuple[Tensor, Tensor]:
