@@ -39,11 +39,21 @@ def _border_index(n: int, radius: int, mode: BorderMode, device: torch.device) -
 
 def pad_image(image: Tensor, radius: int, mode: BorderMode) -> Tensor:
     """Pad the last two dims of ``image`` by ``radius`` with a scipy.ndimage border mode."""
-    if mode == "constant":
+    if mode == "constant" or radius == 0:
         return F.pad(image, (radius, radius, radius, radius))
-    rows = _border_index(image.shape[-2], radius, mode, image.device)
-    cols = _border_index(image.shape[-1], radius, mode, image.device)
-    return image.index_select(-2, rows).index_select(-1, cols)
+    height, width = image.shape[-2:]
+    # One copy of the image into the middle and small gathers for the borders, where gathering
+    # every row and then every column made two passes over the whole image.
+    padded = image.new_empty((*image.shape[:-2], height + 2 * radius, width + 2 * radius))
+    middle = padded[..., radius : radius + height, :]
+    middle[..., radius : radius + width] = image
+    rows = _border_index(height, radius, mode, image.device)
+    padded[..., :radius, radius : radius + width] = image.index_select(-2, rows[:radius])
+    padded[..., radius + height :, radius : radius + width] = image.index_select(-2, rows[radius + height :])
+    cols = _border_index(width, radius, mode, image.device) + radius  # columns of ``padded``
+    padded[..., :radius] = padded.index_select(-1, cols[:radius])
+    padded[..., radius + width :] = padded.index_select(-1, cols[radius + width :])
+    return padded
 
 
 def _check_size(size: int) -> int:
