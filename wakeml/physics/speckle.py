@@ -148,13 +148,12 @@ def _per_scene(
         raise ValueError(f"{len(generators)} generators for a batch of {intensity.shape[0]} scenes")
     factors = []
     for generator in generators:
-        factor = torch.ones(intensity.shape[1:], dtype=torch.float64, device=intensity.device)
-        for concentration in concentrations:
-            factor = factor * sample_unit_gamma(
-                intensity.shape[1:], concentration, generator, intensity.device
-            )
-        factors.append(factor)
-    return intensity * torch.stack(factors).to(intensity.dtype)
+        draws = [
+            sample_unit_gamma(intensity.shape[1:], c, generator, intensity.device) for c in concentrations
+        ]
+        factors.append(functools.reduce(torch.Tensor.mul_, draws))
+    joined = factors[0][None] if len(factors) == 1 else torch.stack(factors)
+    return intensity * joined.to(intensity.dtype)
 
 
 def thermal_noise(
