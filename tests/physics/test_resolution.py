@@ -3,6 +3,7 @@ import math
 import pytest
 import torch
 
+from wakeml.physics import resolution
 from wakeml.physics.resolution import fwhm_to_sigma, gaussian_response_transfer, resolve_and_resample
 
 N, SPACING, M = 256, 960.0 / 256, 113
@@ -40,3 +41,22 @@ def test_a_sinusoid_is_attenuated_by_the_response_and_sampled_exactly():
 def test_output_larger_than_grid_is_refused():
     with pytest.raises(ValueError, match="exceeds"):
         resolve_and_resample(torch.zeros(1, 32, 32), 1.0, 3.3, 3.3, 64)
+
+
+@pytest.mark.parametrize(
+    ("shape", "size", "dtype", "tolerance"),
+    [
+        ((2, 291, 291), 227, torch.float32, 1e-6),
+        ((1, 40, 57), 31, torch.float64, 1e-14),
+        ((3, 16, 16), 23, torch.float32, 1e-6),  # upsampling
+    ],
+)
+def test_resize_equals_torch_interpolate_to_float_rounding(shape, size, dtype, tolerance):
+    images = torch.rand(shape, generator=torch.Generator().manual_seed(size), dtype=dtype) - 0.05
+    expected = torch.nn.functional.interpolate(
+        images[:, None], size=(size, size), mode="bicubic", antialias=True, align_corners=False
+    )[:, 0].clamp_min(0.0)
+    resized = resolution.resize_images(images, size)
+    assert resized.shape == (shape[0], size, size) and resized.dtype == dtype and resized.is_contiguous()
+    assert float(resized.min()) >= 0.0
+    assert float((resized - expected).abs().max()) <= tolerance * float(expected.abs().max())

@@ -1,6 +1,8 @@
 """The SAR impulse response and the resampling to the output grid (docs/physics.md §4.5)."""
 
+import functools
 import math
+import warnings
 
 import torch
 from torch import Tensor
@@ -25,13 +27,41 @@ def gaussian_response_transfer(k: Tensor, fwhm: float) -> Tensor:
 def resize_images(images: Tensor, size: int) -> Tensor:
     """Interpolate (B, H, W) images to (B, size, size): bicubic with antialiasing, as image
     software resizes a picture (the seed's last step, to 227 x 227), clamped at 0 because the
-    bicubic kernel overshoots next to dark pixels."""
+    bicubic kernel overshoots next to dark pixels.
+
+    The weights are those of ``torch.nn.functional.interpolate``; on the CPU they are applied
+    as two sparse products (each output row and column is a few taps), which takes under half
+    the time of interpolate's kernel and equals it to float rounding (tested).
+    """
     if images.shape[-1] == size and images.shape[-2] == size:
         return images
-    resized = torch.nn.functional.interpolate(
-        images[:, None], size=(size, size), mode="bicubic", antialias=True, align_corners=False
-    )
-    return resized[:, 0].clamp_min(0.0)
+    if images.device.type != "cpu":
+        resized = torch.nn.functional.interpolate(
+            images[:, None], size=(size, size), mode="bicubic", antialias=True, align_corners=False
+        )
+        return resized[:, 0].clamp_min(0.0)
+    rows = resize_weights(images.shape[-2], size, images.dtype)
+    cols = resize_weights(images.shape[-1], size, images.dtype)
+    # (cols (rows X)^T)^T = rows X cols^T, image by image: a batch's transposes cost more than the loop.
+    out = [torch.sparse.mm(cols, torch.sparse.mm(rows, image).T.contiguous()).T for image in images]
+    return torch.stack(out).clamp_min_(0.0)
+
+
+@functools.cache
+def resize_weights(source: int, size: int, dtype: torch.dtype) -> Tensor:
+    """(size, source) sparse (CSR) weights of ``interpolate``'s antialiased bicubic resize in 1-d.
+
+    Read off by resizing the identity along one axis (the other keeps its size, where the
+    kernel's weights are exactly 0 and 1), so they are interpolate's own, normalised as it does.
+    """
+    identity = torch.eye(source, dtype=dtype)[None, None]
+    dense = torch.nn.functional.interpolate(
+        identity, size=(size, source), mode="bicubic", antialias=True, align_corners=False
+    )[0, 0]
+    with warnings.catch_warnings():
+        # torch calls its sparse CSR layout beta; the product used here is long established.
+        warnings.filterwarnings("ignore", message="Sparse CSR tensor support", category=UserWarning)
+        return dense.to_sparse_csr()
 
 
 def resolve_and_resample(
