@@ -38,28 +38,26 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
         (B, Nx, Ny) bunched return per cell, in the unit and dtype of ``sigma``.
     """
     nx = sigma.shape[1]
-    shift = displacement.to(sigma.dtype) / spacing
-    # The shift at the nx + 1 cell edges (periodic): one concatenation where two rolls took two.
+    shift = displacement.to(sigma.dtype)
+    # Edge e_j = j - 1/2 (in cells) is at position j on the edges' own index; its displaced
+    # position is j plus the shift interpolated there (periodic: one concatenation, not two rolls).
     around = torch.cat((shift[:, -1:], shift, shift[:, :1]), dim=1)
-    edge_shift = 0.5 * (around[:, :-1] + around[:, 1:])
-    cell = torch.arange(nx, dtype=sigma.dtype, device=sigma.device)[:, None]
-    start = edge_shift[:, :nx] + (cell - 0.5)
-    end = edge_shift[:, 1:] + (cell + 0.5)
+    edge_index = torch.arange(nx + 1, dtype=sigma.dtype, device=sigma.device)[:, None]
+    position = (around[:, :-1] + around[:, 1:]).mul_(0.5 / spacing).add_(edge_index)
+    start, end = position[:, :nx], position[:, 1:]
     low = torch.minimum(start, end)
-    width = (torch.maximum(start, end) - low).clamp_min(_MIN_WIDTH_CELLS)
+    width = torch.maximum(start, end).sub_(low).clamp_min_(_MIN_WIDTH_CELLS)
     density = sigma / width
     high = low + width
-    edges, shares = [], []
-    for end_point, weight in ((low, density), (high, -density)):
-        # Edge e_j = j - 1/2 carries index j; a point p lies between edges floor(p + 1/2) and the next.
-        position = end_point + 0.5
-        lower = torch.floor(position)
-        upper_share = weight * (position - lower)
-        edges.append(lower)
-        shares += [weight - upper_share, upper_share]
+    # Each end's share lies between the edge below it, floor(p), and the next; the lower end
+    # adds the density, the upper one takes it away again.
+    low_edge, high_edge = torch.floor(low), torch.floor(high)
+    low_upper = low.sub_(low_edge).mul_(density)
+    high_upper = high.sub_(high_edge).mul_(density)
+    shares = [density - low_upper, low_upper, high_upper - density, high_upper.neg_()]
     # Second difference of the cumulative mass = the deposits; one running sum gives bin masses,
     # up to a constant per range line (intervals that wrap past edge 0), fixed by conservation.
-    bins = torch.cumsum(_deposited(nx, edges, shares), dim=1)
+    bins = torch.cumsum(_deposited(nx, [low_edge, high_edge], shares), dim=1)
     offset = (sigma.sum(dim=1, keepdim=True) - bins.sum(dim=1, keepdim=True)) / nx
     return (bins + offset).to(sigma.dtype)
 
@@ -76,14 +74,15 @@ def _deposited(rows: int, edges: list[Tensor], shares: list[Tensor]) -> Tensor:
 
     Args:
         rows: the period in azimuth (dim 1), Nx.
-        edges: per end, the edge each share of it falls on, (B, Nx, Ny), whole numbers as floats.
+        edges: per end, the edge each share of it falls on, (B, Nx, Ny), whole numbers as floats;
+            the first end's never above the last one's (so those two bound them all).
         shares: per end, its lower and upper share, each (B, Nx, Ny).
 
     Raises:
         ValueError: a shift that is not finite, which would index nowhere.
     """
-    lowest = min(float(edge.amin()) for edge in edges)
-    highest = max(float(edge.amax()) for edge in edges) + 1.0  # the upper share's edge
+    lowest = float(edges[0].amin())
+    highest = float(edges[-1].amax()) + 1.0  # the upper share's edge
     if not (math.isfinite(lowest) and math.isfinite(highest)):
         raise ValueError("velocity bunching: an azimuth shift is not finite")
     below = max(0, -int(lowest))
