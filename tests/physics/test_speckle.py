@@ -143,3 +143,10 @@ def test_speckle_parameters_are_validated_by_their_own_name():
     # built as sim.speckle, the registry names the full key
     with pytest.raises(ParameterError, match=r"^sim\.components\.k\.looks = 0\.5 is outside"):
         plugins.build("speckle", "k", {"looks": 0.5})
+
+
+def test_exponential_draws_equal_minus_log1p_of_minus_u_to_an_ulp():
+    uniform = torch.rand(100_000, dtype=torch.float64, generator=torch.Generator().manual_seed(7))
+    draws = speckle.sample_unit_gamma((100_000,), 1.0, torch.Generator().manual_seed(7), "cpu")
+    expected = -torch.log1p(-uniform)
+    assert float(((draws - expected).abs() / expected.clamp_min(1e-300)).max()) <= 4.5e-16

@@ -82,7 +82,7 @@ class GammaQuantileTable:
         intervals = self.coefficients.shape[1]
         position = (
             torch.log(uniform)
-            .sub_(torch.log1p(uniform.neg_()))
+            .sub_(_one_minus(uniform).log_())
             .sub_(self.start)
             .mul_(1.0 / self.step)
             .clamp_(0.0, intervals * (1.0 - 1e-15))
@@ -124,6 +124,12 @@ def gamma_quantile_table(concentration: float, nodes: int = QUANTILE_NODES) -> G
     return GammaQuantileTable(float(s[0]), step, torch.from_numpy(coefficients))
 
 
+def _one_minus(uniform: Tensor) -> Tensor:
+    """1 - U in place. Exact for torch's float64 uniforms, multiples of 2^-53 on [0, 1), so that
+    ln(1 - U) by the vectorised log equals log1p(-U) to an ulp, in under half its time."""
+    return uniform.neg_().add_(1.0)
+
+
 def sample_unit_gamma(
     shape: tuple[int, ...], concentration: float, generator: torch.Generator, device: torch.device | str
 ) -> Tensor:
@@ -137,7 +143,7 @@ def sample_unit_gamma(
     """
     uniform = torch.rand(shape, dtype=torch.float64, device=device, generator=generator)
     if concentration == 1.0:
-        return torch.log1p(uniform.neg_()).neg_()
+        return _one_minus(uniform).log_().neg_()
     return gamma_quantile_table(float(concentration)).quantile(uniform)
 
 
