@@ -71,6 +71,14 @@ def test_factorised_pairs_equal_the_general_pairing():
     assert torch.allclose(f, ef, atol=1e-12) and torch.allclose(g, eg, atol=1e-12)
 
 
+@pytest.mark.parametrize("shape", [(2, 8, 8), (3, 7, 10), (1, 1, 5)])
+def test_mirror_holds_x_at_minus_k(shape):
+    x = torch.randn(shape, dtype=torch.complex128, generator=torch.Generator().manual_seed(1))
+    rows = (-torch.arange(shape[-2])) % shape[-2]
+    cols = (-torch.arange(shape[-1])) % shape[-1]
+    assert torch.equal(surface.mirror(x), x[:, rows][:, :, cols])
+
+
 def test_hermitian_part_gives_the_same_real_field():
     x = torch.randn(32, 32, dtype=torch.complex128)
     assert torch.allclose(

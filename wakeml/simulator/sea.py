@@ -101,7 +101,7 @@ class SeaSynthesis:
         amplitudes = surface.scaled_complex_gaussian(normals, half_scale)
         # Resolved once here, not again by each pair's product.
         mirrored_conj = (
-            surface.mirror(amplitudes).conj().resolve_conj()
+            surface.mirror(amplitudes).conj_physical_()
             if any(len(p) == 2 for p in self.field_pairs)
             else None
         )
