@@ -97,7 +97,7 @@ class SeaSynthesis:
                 )
                 for s in scenes
             ]
-        normals = torch.stack(draws).to(self.dtype)
+        normals = (draws[0][None] if len(draws) == 1 else torch.stack(draws)).to(self.dtype)
         amplitudes = surface.scaled_complex_gaussian(normals, half_scale)
         # Resolved once here, not again by each pair's product.
         mirrored_conj = (
