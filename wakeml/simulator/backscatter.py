@@ -169,12 +169,12 @@ class Backscatter:
         tiny = torch.finfo(slope_x.dtype).tiny
         log_table = torch.stack([part.clamp_min(tiny).log() for part in returns(node_x, node_y)], dim=1)
         # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes.
-        # Written in place into the interleaved (x, y) pairs: a third of the time of stacking them.
+        # One pass per axis, s (2 / span) + (-1 - low (2 / span)), written straight into the
+        # interleaved (x, y) pairs: a third of the time of three passes and a stack.
         where = slope_x.new_empty((*slope_x.shape, 2))
         for axis, (slope, low, span) in enumerate(((slope_y, low_y, span_y), (slope_x, low_x, span_x))):
-            coordinate = where[..., axis]
-            torch.sub(slope, low, out=coordinate)
-            coordinate.mul_(2.0 / span).sub_(1.0)
+            scale = 2.0 / span
+            torch.addcmul(-1.0 - low * scale, slope, scale, out=where[..., axis])
         return tuple(_read_table(log_table, where).exp().unbind(1))
 
     def _facet_returns(
