@@ -3,7 +3,7 @@ import math
 import pytest
 import torch
 
-from wakeml.physics.bunching import azimuth_displacement, velocity_bunching
+from wakeml.physics.bunching import azimuth_displacement, running_sum_, velocity_bunching
 
 N, SPACING = 128, 2.0
 BETA = 80.0
@@ -102,3 +102,13 @@ def test_a_shift_that_is_not_finite_is_an_error():
     shift[0, 3, 1] = math.nan
     with pytest.raises(ValueError, match="not finite"):
         velocity_bunching(sigma, shift, SPACING)
+
+
+@pytest.mark.parametrize("rows", [1, 5, 8, 16, 23, 64, 400])
+def test_running_sum_equals_cumsum(rows):
+    values = torch.randn(2, rows, 7, generator=torch.Generator().manual_seed(rows), dtype=torch.float64)
+    expected = torch.cumsum(values, dim=1)
+    assert torch.allclose(running_sum_(values.clone()), expected, rtol=0, atol=1e-12)
+    view = torch.randn(2, rows + 3, 7, dtype=torch.float64)[:, 2 : 2 + rows]  # a slice, as deposits are
+    expected = torch.cumsum(view, dim=1)
+    assert torch.allclose(running_sum_(view), expected, rtol=0, atol=1e-12)
