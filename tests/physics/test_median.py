@@ -3,6 +3,7 @@ import pytest
 import scipy.ndimage as ndimage
 import torch
 
+from wakeml.physics import median
 from wakeml.physics.denoise import median_filter, pad_image
 from wakeml.physics.median import median_plan, run_median_plan
 
@@ -49,3 +50,19 @@ def test_plan_frees_every_plane_but_the_result():
     image = torch.rand(1, 12, 13, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
     out = run_median_plan(pad_image(image, 3, "nearest"), plan, 12, 13)
     assert np.array_equal(out.numpy(), ndimage.median_filter(image.numpy(), size=(1, 7, 7), mode="nearest"))
+
+
+@pytest.mark.parametrize("size", [3, 5, 7])
+def test_median_in_strips_of_rows_equals_scipy(monkeypatch, size):
+    monkeypatch.setattr(median, "STRIP_PLANE_BYTES", 1)  # strips of the least height, 16 rows
+    image = torch.rand(2, 45, 31, generator=torch.Generator().manual_seed(size), dtype=torch.float64)
+    expected = ndimage.median_filter(image.numpy(), size=(1, size, size), mode="reflect")
+    assert np.array_equal(median_filter(image, size).numpy(), expected)
+
+
+def test_a_seed_sized_image_is_filtered_in_strips_that_equal_scipy():
+    image = torch.rand(1, 291, 291, generator=torch.Generator().manual_seed(9))
+    padded_row_bytes = (291 + 4) * 4
+    assert median.STRIP_PLANE_BYTES // padded_row_bytes < 291  # several strips
+    expected = ndimage.median_filter(image.numpy(), size=(1, 5, 5), mode="reflect")
+    assert np.array_equal(median_filter(image, 5).numpy(), expected)

@@ -201,6 +201,10 @@ def _plan_outside_compilation(size: int) -> MedianPlan:
 
 def run_median_plan(padded: Tensor, plan: MedianPlan, height: int, width: int) -> Tensor:
     """Run a plan on an image padded by size // 2 on each side of its last two dims."""
+    return _median_planes(padded, plan, height, width).contiguous()
+
+
+def _median_planes(padded: Tensor, plan: MedianPlan, height: int, width: int) -> Tensor:
     values: dict[int, Tensor] = {}
     for i, (op, a, b) in enumerate(plan.steps):
         if op == "rows":
@@ -213,12 +217,30 @@ def run_median_plan(padded: Tensor, plan: MedianPlan, height: int, width: int) -
             values[i] = torch.maximum(values[a], values[b])
         for node in plan.free_after[i]:
             del values[node]  # lets the allocator reuse the plane's memory at once
-    return values[plan.result].contiguous()
+    return values[plan.result]
+
+
+STRIP_PLANE_BYTES = 96 * 1024
+"""About the size of one plane of a strip: the strip's few tens of live planes then stay in
+the core's cache (at 291 x 291, 83-row strips took 0.7 times the whole image's time)."""
 
 
 def median_of_padded(padded: Tensor, size: int, height: int, width: int) -> Tensor:
-    """The size x size median of each window of an already padded image."""
-    return run_median_plan(padded, _plan_outside_compilation(size), height, width)
+    """The size x size median of each window of an already padded image, in strips of rows.
+
+    Under ``torch.compile`` the image is one strip: inductor fuses the plan into one loop.
+    """
+    plan = _plan_outside_compilation(size)
+    plane_row = padded[..., 0, :].numel() * padded.element_size()
+    rows = max(16, STRIP_PLANE_BYTES // max(1, plane_row))
+    if rows >= height or torch.compiler.is_compiling():
+        return run_median_plan(padded, plan, height, width)
+    out = padded.new_empty((*padded.shape[:-2], height, width))
+    for top in range(0, height, rows):
+        count = min(rows, height - top)
+        strip = padded[..., top : top + count + size - 1, :]
+        out[..., top : top + count, :] = _median_planes(strip, plan, count, width)
+    return out
 
 
 __all__ = ["MedianPlan", "median_of_padded", "median_plan", "run_median_plan"]
