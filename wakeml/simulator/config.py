@@ -33,9 +33,11 @@ class Fidelity:
 
 FIDELITY_PRESETS: dict[str, Fidelity] = {
     # 3.0 m cells: just finer than the 3.3 m resolution; short sea waves alias least cost.
-    "fast": Fidelity(grid_size=320, precision="float32", wake_solver="fft", facet_table=128),
+    # The facet tables' nodes keep their error (5e-4 and 8e-4 on the NRCS) a few hundred
+    # times below each preset's own distance from reference.
+    "fast": Fidelity(grid_size=320, precision="float32", wake_solver="fft", facet_table=64),
     # 1.875 m cells: the resolution is sampled at 1.76 cells per FWHM.
-    "standard": Fidelity(grid_size=512, precision="float32", wake_solver="fft", facet_table=192),
+    "standard": Fidelity(grid_size=512, precision="float32", wake_solver="fft", facet_table=96),
     # 0.94 m cells in float64, the undamped far-field wake, every facet evaluated: the
     # yardstick for the others.
     "reference": Fidelity(grid_size=1024, precision="float64", wake_solver="integral", facet_table=0),
