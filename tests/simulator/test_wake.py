@@ -17,6 +17,7 @@ from wakeml.simulator.wake import (
     RotatedWakeSolver,
     WakeGrid,
     field_transfer,
+    scene_frame_fields,
     scene_offsets,
     ship_frame,
     solver_of,
@@ -255,3 +256,28 @@ def test_rotation_is_the_fft_default_and_never_the_integral_one():
     assert isinstance(solver_of("integral", WakeConfig(rotate=True)), RotatedWakeSolver)
     with pytest.raises(ParameterError, match=r"sim\.wake\.rotate"):
         WakeConfig(rotate="yes")
+
+
+def test_combining_the_ship_frame_fields_before_interpolating_equals_combining_after():
+    # Interpolation is linear, so the rotation may form each scene-frame field first.
+    generator = torch.Generator().manual_seed(0)
+    stacked = torch.randn(1, len(SHIP_FRAME_FIELDS), 48, 48, generator=generator, dtype=torch.float64)
+    c, s = math.cos(0.7), math.sin(0.7)
+    where = torch.rand(1, 20, 30, 2, generator=generator, dtype=torch.float64) * 1.8 - 0.9
+
+    def read(fields: torch.Tensor) -> torch.Tensor:
+        return torch.nn.functional.grid_sample(fields, where, mode="bicubic", align_corners=True)[0]
+
+    at = dict(zip(SHIP_FRAME_FIELDS, read(stacked), strict=True))
+    expected = {
+        "elevation": at["elevation"],
+        "slope_x": c * at["slope_x"] - s * at["slope_y"],
+        "slope_y": s * at["slope_x"] + c * at["slope_y"],
+        "hydrodynamic": s * s * at["hydrodynamic_xx"]
+        + 2 * s * c * at["hydrodynamic_xy"]
+        + c * c * at["hydrodynamic"],
+        "vertical_velocity": at["vertical_velocity"],
+        "range_velocity": s * at["azimuth_velocity"] + c * at["range_velocity"],
+    }
+    for name, field in zip(WAKE_FIELDS, read(scene_frame_fields(stacked, c, s)), strict=True):
+        assert torch.allclose(field, expected[name], rtol=0, atol=1e-12), name

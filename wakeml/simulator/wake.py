@@ -374,7 +374,7 @@ class RotatedWakeSolver:
     heading). The heading-0 wake is solved on a square grid, centred on the ship, that holds
     the wake grid at every rotation, and read at R d by bicubic interpolation.
 
-    A new heading costs one interpolation of nine fields instead of a solve; the price is the
+    A new heading costs one interpolation of six fields instead of a solve; the price is the
     interpolation's error on the shortest waves the grid carries (``sim.wake.rotate``;
     measured in ``python -m wakeml bench``'s wake table).
 
@@ -438,24 +438,46 @@ class RotatedWakeSolver:
         # shift the short waves enough that velocity bunching turns it into a 5e-3 difference
         # between the float32 and float64 images (seen at 50 deg and R/V = 110 s).
         read = torch.nn.functional.grid_sample(
-            stacked.double(),
+            scene_frame_fields(stacked, c, s),
             sample_at[None],
             mode="bicubic",
             padding_mode="zeros",
             align_corners=True,
         )[0].to(stacked.dtype)
-        at = dict(zip(SHIP_FRAME_FIELDS, read, strict=True))
-        # Vectors at R d turn back by R^T: v_scene = (c v_x - s v_y, s v_x + c v_y).
-        return {
-            "elevation": at["elevation"].contiguous(),
-            "slope_x": c * at["slope_x"] - s * at["slope_y"],
-            "slope_y": s * at["slope_x"] + c * at["slope_y"],
-            "hydrodynamic": s * s * at["hydrodynamic_xx"]
-            + 2.0 * s * c * at["hydrodynamic_xy"]
-            + c * c * at["hydrodynamic"],
-            "vertical_velocity": at["vertical_velocity"].contiguous(),
-            "range_velocity": s * at["azimuth_velocity"] + c * at["range_velocity"],
-        }
+        return dict(zip(WAKE_FIELDS, read, strict=True))
+
+
+def scene_frame_fields(stacked: Tensor, c: float, s: float) -> Tensor:
+    """The ``WAKE_FIELDS`` of a heading's wake on the heading-0 ship grid, (1, 6, N, N) float64.
+
+    Vectors at R d turn back by R^T, v_scene = (c v_x - s v_y, s v_x + c v_y), and the
+    hydrodynamic MTF is s^2 M_xx + 2 s c M_xy + c^2 M_yy. Interpolation is linear, so these
+    combinations of the ``SHIP_FRAME_FIELDS`` are formed before the interpolation, not after
+    it: six fields are read instead of nine (the rotation 0.8 times its time).
+
+    Args:
+        stacked: the ``SHIP_FRAME_FIELDS`` at heading 0, (1, 9, N, N).
+        c, s: cosine and sine of the heading.
+    """
+    at = dict(zip(SHIP_FRAME_FIELDS, stacked[0], strict=True))
+    out = torch.empty((1, len(WAKE_FIELDS), *stacked.shape[-2:]), dtype=torch.float64, device=stacked.device)
+    combinations = {
+        "elevation": {"elevation": 1.0},
+        "slope_x": {"slope_x": c, "slope_y": -s},
+        "slope_y": {"slope_x": s, "slope_y": c},
+        "hydrodynamic": {"hydrodynamic_xx": s * s, "hydrodynamic_xy": 2.0 * s * c, "hydrodynamic": c * c},
+        "vertical_velocity": {"vertical_velocity": 1.0},
+        "range_velocity": {"azimuth_velocity": s, "range_velocity": c},
+    }
+    for field, target in zip(WAKE_FIELDS, out[0], strict=True):
+        (first, weight), *rest = combinations[field].items()
+        if weight == 1.0:
+            target.copy_(at[first])
+        else:
+            torch.mul(at[first], weight, out=target)
+        for name, w in rest:
+            target.add_(at[name], alpha=w)  # the sum in float64, rounded once on the way out
+    return out
 
 
 WakeSolverName = Literal["fft", "integral"]
