@@ -36,10 +36,7 @@ def resize_images(images: Tensor, size: int) -> Tensor:
     if images.shape[-1] == size and images.shape[-2] == size:
         return images
     if images.device.type != "cpu":
-        resized = torch.nn.functional.interpolate(
-            images[:, None], size=(size, size), mode="bicubic", antialias=True, align_corners=False
-        )
-        return resized[:, 0].clamp_min(0.0)
+        return _interpolated(images[:, None], (size, size))[:, 0].clamp_min(0.0)
     rows = resize_weights(images.shape[-2], size, images.dtype)
     cols = resize_weights(images.shape[-1], size, images.dtype)
     # (cols (rows X)^T)^T = rows X cols^T, image by image: a batch's transposes cost more than the loop.
@@ -54,14 +51,18 @@ def resize_weights(source: int, size: int, dtype: torch.dtype) -> Tensor:
     Read off by resizing the identity along one axis (the other keeps its size, where the
     kernel's weights are exactly 0 and 1), so they are interpolate's own, normalised as it does.
     """
-    identity = torch.eye(source, dtype=dtype)[None, None]
-    dense = torch.nn.functional.interpolate(
-        identity, size=(size, source), mode="bicubic", antialias=True, align_corners=False
-    )[0, 0]
+    dense = _interpolated(torch.eye(source, dtype=dtype)[None, None], (size, source))[0, 0]
     with warnings.catch_warnings():
         # torch calls its sparse CSR layout beta; the product used here is long established.
         warnings.filterwarnings("ignore", message="Sparse CSR tensor support", category=UserWarning)
         return dense.to_sparse_csr()
+
+
+def _interpolated(images: Tensor, size: tuple[int, int]) -> Tensor:
+    """(B, C, H, W) images resized as image software does: bicubic, antialiased."""
+    return torch.nn.functional.interpolate(
+        images, size=size, mode="bicubic", antialias=True, align_corners=False
+    )
 
 
 def resolve_and_resample(

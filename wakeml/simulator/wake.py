@@ -476,7 +476,7 @@ def scene_frame_fields(stacked: Tensor, c: float, s: float) -> Tensor:
         else:
             torch.mul(at[first], weight, out=target)
         for name, w in rest:
-            target.add_(at[name], alpha=w)  # the sum in float64, rounded once on the way out
+            target.add_(at[name], alpha=w)  # added in float64, rounded to float32 once, after the read
     return out
 
 
