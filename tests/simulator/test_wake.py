@@ -17,7 +17,6 @@ from wakeml.simulator.wake import (
     RotatedWakeSolver,
     WakeGrid,
     field_transfer,
-    scene_frame_fields,
     scene_offsets,
     ship_frame,
     solver_of,
@@ -258,17 +257,18 @@ def test_rotation_is_the_fft_default_and_never_the_integral_one():
         WakeConfig(rotate="yes")
 
 
-def test_combining_the_ship_frame_fields_before_interpolating_equals_combining_after():
-    # Interpolation is linear, so the rotation may form each scene-frame field first.
-    generator = torch.Generator().manual_seed(0)
-    stacked = torch.randn(1, len(SHIP_FRAME_FIELDS), 48, 48, generator=generator, dtype=torch.float64)
-    c, s = math.cos(0.7), math.sin(0.7)
-    where = torch.rand(1, 20, 30, 2, generator=generator, dtype=torch.float64) * 1.8 - 0.9
-
-    def read(fields: torch.Tensor) -> torch.Tensor:
-        return torch.nn.functional.grid_sample(fields, where, mode="bicubic", align_corners=True)[0]
-
-    at = dict(zip(SHIP_FRAME_FIELDS, read(stacked), strict=True))
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_a_turned_wake_is_grid_samples_bicubic_read_of_the_combined_fields(dtype):
+    # The reference: each scene-frame field formed on the ship grid in float64 (vectors turned
+    # back by R^T, the MTF from its three parts), then read by grid_sample at R d.
+    grid = WakeGrid(48, 5.0, dtype, "cpu", 8)  # rows and columns of different counts
+    rotated = RotatedWakeSolver(IntegralWakeSolver())
+    heading = 37.0
+    turned = rotated.solve(SMALL_HULL, 6.0, heading, grid, MU)
+    size = rotated.ship_grid(grid).size
+    stacked = rotated.heading_zero(SMALL_HULL, 6.0, grid, MU).double()
+    at = dict(zip(SHIP_FRAME_FIELDS, stacked.T.reshape(-1, size, size), strict=True))
+    c, s = math.cos(math.radians(heading)), math.sin(math.radians(heading))
     expected = {
         "elevation": at["elevation"],
         "slope_x": c * at["slope_x"] - s * at["slope_y"],
@@ -279,5 +279,14 @@ def test_combining_the_ship_frame_fields_before_interpolating_equals_combining_a
         "vertical_velocity": at["vertical_velocity"],
         "range_velocity": s * at["azimuth_velocity"] + c * at["range_velocity"],
     }
-    for name, field in zip(WAKE_FIELDS, read(scene_frame_fields(stacked, c, s)), strict=True):
-        assert torch.allclose(field, expected[name], rtol=0, atol=1e-12), name
+    dx, dy = scene_offsets(grid, torch.float64)
+    x0, y0 = dx * c + dy * s, -dx * s + dy * c
+    scale, centre = 2.0 / (grid.spacing * (size - 1)), size / (size - 1) - 1.0
+    where = torch.stack([y0 * scale + centre, x0 * scale + centre], dim=-1)[None]
+    fields = torch.stack([expected[name] for name in WAKE_FIELDS])[None]
+    read = torch.nn.functional.grid_sample(fields, where, mode="bicubic", align_corners=True)[0]
+    tolerance = 1e-12 if dtype == torch.float64 else 1e-6
+    for name, reference in zip(WAKE_FIELDS, read, strict=True):
+        assert turned[name].dtype == dtype
+        error = float((turned[name].double() - reference).abs().max() / reference.abs().max())
+        assert error < tolerance, (name, error)

@@ -26,6 +26,7 @@ import torch
 from torch import Tensor
 
 from wakeml.physics import radar
+from wakeml.physics.bicubic import bicubic_sampling_matrix
 from wakeml.physics.kelvin import (
     KELVIN_HALF_ANGLE,
     Hull,
@@ -372,9 +373,11 @@ class RotatedWakeSolver:
     depends on the wave's direction against the fixed look, is the combination
     s^2 M_xx + 2 s c M_xy + c^2 M_yy of three heading-0 fields (c, s: cos and sin of the
     heading). The heading-0 wake is solved on a square grid, centred on the ship, that holds
-    the wake grid at every rotation, and read at R d by bicubic interpolation.
+    the wake grid at every rotation, and read at R d by bicubic interpolation: the nine fields
+    by one sparse product (``wakeml.physics.bicubic``), whose weights come from float64
+    positions, the six scene-frame fields then formed at the points read.
 
-    A new heading costs one interpolation of six fields instead of a solve; the price is the
+    A new heading costs that read instead of a solve; the price is the
     interpolation's error on the shortest waves the grid carries (``sim.wake.rotate``;
     measured in ``python -m wakeml bench``'s wake table).
 
@@ -396,8 +399,8 @@ class RotatedWakeSolver:
         return WakeGrid(size, grid.spacing, grid.dtype, grid.device, 0)
 
     def heading_zero(self, hull: Hull, speed: float, grid: WakeGrid, relaxation_rate: float) -> Tensor:
-        """The ``SHIP_FRAME_FIELDS`` at heading 0 on ``ship_grid(grid)``, stacked (1, 9, N, N) as the
-        interpolation reads them, cached."""
+        """The ``SHIP_FRAME_FIELDS`` at heading 0 on ``ship_grid(grid)``, one field per column,
+        (N N, 9) as the sampling matrix reads them, cached."""
         ship_grid = self.ship_grid(grid)
         base = self.base
         if isinstance(base, FFTWakeSolver):
@@ -407,7 +410,7 @@ class RotatedWakeSolver:
 
         def solve() -> Tensor:
             fields = base.solve(hull, speed, 0.0, ship_grid, relaxation_rate, SHIP_FRAME_FIELDS)
-            return torch.stack([fields[name] for name in SHIP_FRAME_FIELDS])[None]
+            return torch.stack([fields[name].reshape(-1) for name in SHIP_FRAME_FIELDS], dim=1)
 
         return self._ship_frame.get((hull, speed, ship_grid, relaxation_rate), solve)
 
@@ -423,44 +426,36 @@ class RotatedWakeSolver:
         if fields != WAKE_FIELDS:
             raise ValueError("a rotated wake gives the WAKE_FIELDS only")
         stacked = self.heading_zero(hull, speed, grid, relaxation_rate)
-        size, spacing = stacked.shape[-1], grid.spacing
+        size = self.ship_grid(grid).size
         heading = math.radians(heading_deg)
         c, s = math.cos(heading), math.sin(heading)
         dx, dy = scene_offsets(grid, torch.float64)
-        # ship_frame(d, heading) = ship_frame(R d, 0) with R d = (x c + y s, -x s + y c).
-        x0, y0 = dx * c + dy * s, -dx * s + dy * c
-        # Cell i of the ship grid lies at offset (i - size / 2) spacing; align_corners maps
-        # index 0 to -1 and size - 1 to +1.
-        scale = 2.0 / (spacing * (size - 1))
-        centre = size / (size - 1) - 1.0  # the ship's normalised index
-        sample_at = torch.stack([y0 * scale + centre, x0 * scale + centre], dim=-1)  # (width, height)
-        # In float64 whatever the working precision: float32 sample positions, ~1e-5 cells off,
+        # ship_frame(d, heading) = ship_frame(R d, 0) with R d = (x c + y s, -x s + y c); cell i
+        # of the ship grid lies at offset (i - size / 2) spacing.
+        rows = (dx * c + dy * s).mul_(1.0 / grid.spacing).add_(0.5 * size)
+        cols = (dy * c - dx * s).mul_(1.0 / grid.spacing).add_(0.5 * size)
+        # Positions in float64 whatever the working precision: float32 ones, ~1e-5 cells off,
         # shift the short waves enough that velocity bunching turns it into a 5e-3 difference
         # between the float32 and float64 images (seen at 50 deg and R/V = 110 s).
-        read = torch.nn.functional.grid_sample(
-            scene_frame_fields(stacked, c, s),
-            sample_at[None],
-            mode="bicubic",
-            padding_mode="zeros",
-            align_corners=True,
-        )[0].to(stacked.dtype)
-        return dict(zip(WAKE_FIELDS, read, strict=True))
+        sampling = bicubic_sampling_matrix(rows, cols, (size, size), stacked.dtype)
+        read = torch.sparse.mm(sampling, stacked)  # (points, 9)
+        # (6, 9) (9, points): the scene-frame fields, each one contiguous.
+        fields = torch.mm(scene_frame_combination(c, s, stacked), read.T).reshape(len(WAKE_FIELDS), *dx.shape)
+        return dict(zip(WAKE_FIELDS, fields, strict=True))
 
 
-def scene_frame_fields(stacked: Tensor, c: float, s: float) -> Tensor:
-    """The ``WAKE_FIELDS`` of a heading's wake on the heading-0 ship grid, (1, 6, N, N) float64.
+def scene_frame_combination(c: float, s: float, like: Tensor) -> Tensor:
+    """(6, 9): the ``WAKE_FIELDS`` of a heading's wake from the ``SHIP_FRAME_FIELDS`` read at R d.
 
     Vectors at R d turn back by R^T, v_scene = (c v_x - s v_y, s v_x + c v_y), and the
-    hydrodynamic MTF is s^2 M_xx + 2 s c M_xy + c^2 M_yy. Interpolation is linear, so these
-    combinations of the ``SHIP_FRAME_FIELDS`` are formed before the interpolation, not after
-    it: six fields are read instead of nine (the rotation 0.8 times its time).
+    hydrodynamic MTF is s^2 M_xx + 2 s c M_xy + c^2 M_yy. Interpolation is linear, so the
+    combination may follow the read: nine fields are read by one sparse product, and the
+    six formed at the read points only, fewer than the ship grid's.
 
     Args:
-        stacked: the ``SHIP_FRAME_FIELDS`` at heading 0, (1, 9, N, N).
         c, s: cosine and sine of the heading.
+        like: gives the dtype and device.
     """
-    at = dict(zip(SHIP_FRAME_FIELDS, stacked[0], strict=True))
-    out = torch.empty((1, len(WAKE_FIELDS), *stacked.shape[-2:]), dtype=torch.float64, device=stacked.device)
     combinations = {
         "elevation": {"elevation": 1.0},
         "slope_x": {"slope_x": c, "slope_y": -s},
@@ -469,15 +464,11 @@ def scene_frame_fields(stacked: Tensor, c: float, s: float) -> Tensor:
         "vertical_velocity": {"vertical_velocity": 1.0},
         "range_velocity": {"azimuth_velocity": s, "range_velocity": c},
     }
-    for field, target in zip(WAKE_FIELDS, out[0], strict=True):
-        (first, weight), *rest = combinations[field].items()
-        if weight == 1.0:
-            target.copy_(at[first])
-        else:
-            torch.mul(at[first], weight, out=target)
-        for name, w in rest:
-            target.add_(at[name], alpha=w)  # added in float64, rounded to float32 once, after the read
-    return out
+    matrix = torch.zeros(len(WAKE_FIELDS), len(SHIP_FRAME_FIELDS), dtype=torch.float64)
+    for i, field in enumerate(WAKE_FIELDS):
+        for name, weight in combinations[field].items():
+            matrix[i, SHIP_FRAME_FIELDS.index(name)] = weight
+    return matrix.to(dtype=like.dtype, device=like.device)
 
 
 WakeSolverName = Literal["fft", "integral"]
