@@ -10,7 +10,7 @@ from wakeml.config import config_dir
 from wakeml.errors import ParameterError
 from wakeml.physics.denoise import Median
 from wakeml.physics.spectra import Jonswap
-from wakeml.simulator.config import SimConfig, default_components
+from wakeml.simulator.config import SimConfig, default_components, quick_fft_size
 from wakeml.simulator.platforms import PLATFORM_KEYS, PLATFORMS
 
 
@@ -121,3 +121,14 @@ def test_the_registry_names_a_built_in_parameter_by_its_full_key(kind, name, par
     with pytest.raises(ParameterError) as error:
         plugins.build(kind, name, params)
     assert str(error.value) == message
+
+
+def test_the_noise_grid_is_the_resolution_cells_rounded_up_to_a_quick_fft_size():
+    assert [quick_fft_size(n) for n in (1, 16, 97, 145, 291)] == [1, 16, 98, 147, 294]
+    for n in range(1, 400):
+        size = quick_fft_size(n)
+        assert size >= n and all(quick_fft_size(m) == size for m in range(n, size + 1))
+    seed = SimConfig()  # 960 m over 3.3 m cells: 291 = 3 x 97, rounded up to 2 x 3 x 7^2
+    assert seed.native_size == 294 and seed.sensor_looks == 1.0
+    assert SimConfig(scene_size_m=2000.0, grid_size=640).native_size == 625  # 606 cells, up to 5^4
+    assert SimConfig(scene_size_m=2000.0, grid_size=610).native_size == 610  # no more than the grid

@@ -346,7 +346,7 @@ def test_the_bragg_term_leaves_the_resolved_sea_alone(small_sim):
 
 def test_noise_acts_on_the_resolution_cells_grid_then_the_image_is_resized(small_sim):
     config = SimConfig.from_mapping(small_sim)
-    assert config.native_size == 73 and config.noise_size == 73  # 240 m / 3.3 m
+    assert config.native_size == 75 and config.noise_size == 75  # 240 m / 3.3 m = 73, rounded up to 3 x 5^2
     layers = simulate(Scene(seed=4), outputs=["intensity", "noisy", "denoised"], sim=small_sim)
     assert layers["noisy"].shape == layers["denoised"].shape == layers["intensity"].shape == (1, 57, 57)
     output = simulate(

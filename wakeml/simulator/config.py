@@ -13,6 +13,19 @@ from wakeml.settings import field_names, flag, reject_unknown
 from wakeml.simulator.platforms import PLATFORM_KEYS, PLATFORMS
 
 
+def quick_fft_size(n: int) -> int:
+    """The least size >= n with no prime factor above 7, whose FFT takes the quick radix passes."""
+    size = n
+    while True:
+        rest = size
+        for prime in (2, 3, 5, 7):
+            while rest % prime == 0:
+                rest //= prime
+        if rest == 1:
+            return size
+        size += 1
+
+
 @dataclass(frozen=True)
 class Fidelity:
     """What a fidelity preset fixes.
@@ -236,7 +249,7 @@ class SimConfig:
         wake: the ship wake.
         cache_size: how many per-wind sea spectra to keep (they do not depend on the seed).
         noise_grid: where speckle, thermal noise and the denoiser act: ``native`` (the seed's
-            order: on a grid of the resolution cell's size, 960 m / 3.3 m = 291 px, and then the
+            order: on a grid of the resolution cell's size, 960 m / 3.3 m, 294 px, and then the
             image is interpolated to ``output_size``) or ``output`` (on the output grid itself).
         sea_draws: how the sea's random amplitudes are drawn: ``grid`` (one generator over
             the n x n grid, the quickest) or ``wavenumber`` (each Fourier bin keyed by its
@@ -358,9 +371,14 @@ class SimConfig:
     @property
     def native_size(self) -> int:
         """Pixels per side of the grid of the resolution cell's size (``noise_grid=native``):
-        the scene over the geometric mean of the two resolutions, at least 16."""
+        the scene over the geometric mean of the two resolutions, at least 16, rounded up to
+        the next size with no prime factor above 7 (``quick_fft_size``), at most the internal
+        grid's. The response is sampled there by an inverse FFT of that size: 960 m / 3.3 m
+        gives 291 = 3 x 97, whose transform took four times that of 294 = 2 x 3 x 7^2 (pixels
+        of 3.27 m, still no larger than the cell, so one look each)."""
         cell = math.sqrt(self.radar.resolution_az_m * self.radar.resolution_rg_m)
-        return max(16, min(self.resolved_grid_size, round(self.scene_size_m / cell)))
+        cells = max(16, round(self.scene_size_m / cell))
+        return min(self.resolved_grid_size, quick_fft_size(cells))
 
     @property
     def noise_size(self) -> int:

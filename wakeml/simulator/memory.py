@@ -1,7 +1,7 @@
 """Freed memory kept for reuse: the C allocator tuned for the simulator's large temporaries.
 
-A scene allocates and frees a few hundred tensors of 0.1-3 MB (a 291^2 float32 plane is
-0.34 MB). glibc's ``malloc`` serves blocks above its mmap threshold (128 kB at first, raised
+A scene allocates and frees a few hundred tensors of 0.1-3 MB (a 294^2 float32 plane is
+0.35 MB). glibc's ``malloc`` serves blocks above its mmap threshold (128 kB at first, raised
 adaptively) from fresh pages and trims freed memory at the top of its heap back to the
 system, so the next such tensor faults its pages in, zeroed, again: 4,000-8,000 page faults a
 scene here, a fifth of a `fast` scene's time. With the mmap threshold at its 32 MiB ceiling
