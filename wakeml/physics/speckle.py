@@ -80,9 +80,10 @@ class GammaQuantileTable:
     def quantile(self, uniform: Tensor) -> Tensor:
         """Q(u) for float64 ``uniform`` in [0, 1) (consumed: its storage is reused)."""
         intervals = self.coefficients.shape[1]
+        # s = ln(u / (1 - u)): one vectorised log instead of two (1 - u is exact, see ``_one_minus``).
         position = (
-            torch.log(uniform)
-            .sub_(_one_minus(uniform).log_())
+            uniform.div_(torch.rsub(uniform, 1.0))
+            .log_()
             .sub_(self.start)
             .mul_(1.0 / self.step)
             .clamp_(0.0, intervals * (1.0 - 1e-15))
