@@ -162,6 +162,8 @@ def test_noisy_and_denoised_variants_share_one_noise_free_scene(small_sim):
     assert torch.equal(all_layers["image"], clean_only["image"])
     assert torch.equal(all_layers["noisy"], noisy_only["noisy"])
     assert torch.equal(all_layers["nrcs"], simulator.simulate(Scene(seed=8), outputs=["nrcs"])["nrcs"])
+    denoised_only = simulator.simulate(Scene(seed=8), outputs=["denoised"])  # no resize of the others
+    assert torch.equal(all_layers["denoised"], denoised_only["denoised"])
 
 
 def test_sea_elevation_variance_matches_its_spectrum(small_sim):

@@ -74,3 +74,10 @@ def test_an_unknown_output_names_the_valid_ones():
         ParameterError, match=r"unknown output\(s\) \['picture'\]; valid outputs: sea_elevation, "
     ):
         _plan(["picture"])
+
+
+def test_a_plan_keeps_the_layers_returned_and_the_sources_of_the_variants_returned():
+    plan = _plan(["denoised", "nrcs"])
+    assert plan.keeps("nrcs") and plan.keeps("denoised") and plan.keeps("denoised_intensity")
+    assert not plan.keeps("intensity") and not plan.keeps("noisy_intensity")  # made on the way only
+    assert _plan(["image"]).keeps("intensity") and _plan(None).keeps("noisy_intensity")

@@ -254,8 +254,9 @@ class SarSimulator:
                 ship_echo_azimuth_offset_m=echoes.azimuth_offset_m,
                 ship_echo_fraction_in_scene=echoes.fraction_in_scene,
             )
-        intensity, on_noise_grid, reference = self._imaging(run.nrcs, run.sea, run.beta, wake_elevation, echo)
-        run.layers["intensity"] = intensity
+        on_noise_grid, reference = self._imaging(run.nrcs, run.sea, run.beta, wake_elevation, echo)
+        if run.plan.keeps("intensity"):
+            run.layers["intensity"] = resize_images(on_noise_grid, self.config.output_size)
         run.noise_grid["intensity"] = on_noise_grid
         run.layers["reference_nrcs"] = reference
 
@@ -270,7 +271,8 @@ class SarSimulator:
             generators = noise_generators(run.batch.scenes, self.device)
             noisy = noisy + thermal_noise(tuple(intensity.shape), mean, looks, generators)
         run.noise_grid["noisy_intensity"] = noisy
-        run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
+        if run.plan.keeps("noisy_intensity"):
+            run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
 
     def _run_denoise(self, run: _Run) -> None:
         noisy = run.noise_grid["noisy_intensity"]

@@ -29,7 +29,7 @@ def range_to_velocity(radar_cfg: RadarConfig, incidence: Tensor) -> Tensor:
 
 
 class Imaging:
-    """Velocity bunching, the impulse response and resampling to the output grid (R12, §4.5).
+    """Velocity bunching, the impulse response and resampling to the noise grid (R12, §4.5).
 
     Args:
         config: simulator settings.
@@ -39,7 +39,6 @@ class Imaging:
     def __init__(self, config: SimConfig, grid: SimGrid):
         self.grid = grid
         self.resolution_m = (config.radar.resolution_az_m, config.radar.resolution_rg_m)
-        self.output_size = config.output_size
         self.noise_size = config.noise_size
         self._bunch = fused(bunching.velocity_bunching, config.compile)
 
@@ -50,7 +49,7 @@ class Imaging:
         beta: Tensor,
         wake_elevation: Tensor | None,
         echo: Tensor | None = None,
-    ) -> tuple[Tensor, Tensor, Tensor]:
+    ) -> tuple[Tensor, Tensor]:
         """Bunch on the margin-extended grid, crop the scene, apply the response and resample.
 
         Args:
@@ -62,9 +61,8 @@ class Imaging:
                 (``wakeml.simulator.ship.ShipEcho``: shifted and resolved already).
 
         Returns:
-            The intensity (B, m, m) on the output grid relative to ``reference``, the same on
-            the noise grid (``sim.noise_grid``; the same tensor when that is the output grid),
-            and the reference NRCS (B, 1, 1).
+            The intensity (B, m, m) on the noise grid (``sim.noise_grid``) relative to
+            ``reference``, and the reference NRCS (B, 1, 1).
         """
         spacing = self.grid.spacing
         bunched = nrcs
@@ -78,8 +76,7 @@ class Imaging:
         # The response and the band limit ring slightly below zero next to dark cells.
         resolved = resolved.clamp_min(0.0)
         reference = sea_reference(self.grid.crop(nrcs), wake_elevation)
-        on_noise_grid = resolved / reference
-        return resolution.resize_images(on_noise_grid, self.output_size), on_noise_grid, reference
+        return resolved / reference, reference
 
 
 def sea_reference(nrcs: Tensor, wake_elevation: Tensor | None) -> Tensor:

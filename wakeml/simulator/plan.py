@@ -146,6 +146,11 @@ class Plan:
             features=planned,
         )
 
+    def keeps(self, layer: str) -> bool:
+        """Whether ``layer`` is returned, or a returned variant is normalised from it: a stage
+        leaves out what nothing keeps (the resize of a layer only its successors read)."""
+        return layer in self.outputs or any(NORMALISED.get(v) == layer for v in self.outputs)
+
     def runs(self, stage: str) -> bool:
         """Whether ``stage`` is part of the plan."""
         return stage in self.stages
