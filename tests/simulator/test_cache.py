@@ -1,3 +1,6 @@
+import pickle
+import threading
+
 from wakeml.simulator.cache import LruCache
 
 
@@ -29,3 +32,25 @@ def test_a_capacity_of_zero_keeps_nothing():
     _counting(cache, "a", builds)
     _counting(cache, "a", builds)
     assert builds == ["a", "a"] and len(cache) == 0
+
+
+def test_threads_missing_one_key_all_get_the_value_kept_first():
+    cache, started = LruCache(4), threading.Barrier(4)
+    got = []
+
+    def build():
+        return object()  # a distinct object per build: which one is kept is visible
+
+    def run():
+        started.wait()
+        got.append(cache.get("a", build))
+
+    threads = [threading.Thread(target=run) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    kept = cache.get("a", build)
+    assert len(cache) == 1 and len(got) == 4 and all(value is kept for value in got)
+    restored = pickle.loads(pickle.dumps(LruCache(3)))  # a lock is not pickled; a new one is made
+    assert restored.get("b", lambda: 2) == 2 and len(restored) == 1

@@ -117,6 +117,55 @@ def _assert_batch_equals_singles(simulator: SarSimulator, scenes: list[Scene]) -
             assert torch.equal(batch[name][i], single[name][0]), (name, i)
 
 
+@pytest.fixture
+def torch_threads():
+    """Sets torch's intra-op threads for one test and puts them back after."""
+    previous = torch.get_num_threads()
+    yield torch.set_num_threads
+    torch.set_num_threads(previous)
+
+
+def test_a_batch_split_over_threads_equals_it_on_one_bitwise(small_sim, torch_threads):
+    # Uneven parts, a part with no ship (its ship figures NaN), ship features on.
+    sim = {**small_sim, "wake": {"breaking": True}, "ship_echo": True}
+    scenes = [
+        Scene(ship="fishing_i", ship_speed=4.0, heading=30.0, seed=1),
+        Scene(seed=2, wind_speed=6.0),
+        Scene(ship="fishing_i", ship_speed=4.0, heading=30.0, seed=3, incidence=40.0),
+        Scene(seed=4),
+        Scene(seed=5, wind_speed=9.0),
+    ]
+    simulator = SarSimulator(sim)
+    torch_threads(1)
+    assert simulator.batch_threads(len(scenes)) == 1
+    alone = simulator.simulate(scenes)
+    torch_threads(3)
+    assert simulator.batch_threads(len(scenes)) == 3 and simulator.batch_threads(2) == 2
+    split = SarSimulator(sim).simulate(scenes)  # its own caches: every wake solved in the call
+    assert set(split) == set(alone)
+    for name, values in alone.items():
+        torch.testing.assert_close(split[name], values, rtol=0, atol=0, equal_nan=True, msg=name)
+    assert math.isnan(float(split["breaking_energy_fraction"][3]))
+    assert not math.isnan(float(split["breaking_energy_fraction"][2]))
+
+
+def test_a_batch_stays_on_one_thread_where_threads_are_not_safe_or_useless(small_sim, torch_threads):
+    torch_threads(2)
+    assert SarSimulator({**small_sim, "compile": True}).batch_threads(8) == 1
+    assert SarSimulator(small_sim).batch_threads(1) == 1
+    plugin = SarSimulator(small_sim)
+    plugin._thread_safe = False  # as with a component from outside wakeml
+    assert plugin.batch_threads(8) == 1
+
+
+def test_the_stage_timings_of_a_split_batch_add_the_parts(small_sim, torch_threads):
+    torch_threads(2)
+    simulator = SarSimulator(small_sim)
+    simulator.simulate([Scene(seed=1), Scene(seed=2)])
+    assert set(simulator.timings) == {"sea", "nrcs", "intensity", "speckle", "denoise", "normalise"}
+    assert all(seconds > 0 for seconds in simulator.timings.values())
+
+
 def test_noise_free_requests_never_call_the_speckle_model(small_sim, monkeypatch):
     simulator = SarSimulator(small_sim)
     calls = []

@@ -7,8 +7,10 @@ is its own module (``sea``, ``backscatter``, ``imaging``; docs/physics.md §2-7)
 
 import json
 import math
+import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,6 +69,14 @@ class _Run:
     nrcs: Tensor | None = None
     noise_grid: dict[str, Tensor] = field(default_factory=dict)
     ship: dict[str, Tensor] = field(default_factory=dict)
+
+
+class _Clock(threading.local):
+    """The stage timings of the call the current thread runs (``SarSimulator._timed``)."""
+
+    def __init__(self) -> None:
+        self.timings: dict[str, float] = {}
+        self.nested = 0.0
 
 
 class SarSimulator:
@@ -132,7 +142,11 @@ class SarSimulator:
             "normalise": self._run_normalise,
         }
         self.timings: dict[str, float] = {}
-        self._nested = 0.0
+        self._clock = _Clock()
+        # Built-in components are plain tensor code with no state of their own, which a batch
+        # may run in threads; a plugin is not assumed to be (``batch_threads``).
+        components = (self.speckle, self.denoiser, spectrum, spreading, bragg_spectrum, bragg_spreading)
+        self._thread_safe = all(type(c).__module__.startswith("wakeml.") for c in components)
 
     @property
     def spectrum(self) -> OmnidirectionalSpectrum:
@@ -196,8 +210,71 @@ class SarSimulator:
             ``ship_echo_fraction_in_scene``.
         """
         batch = SceneBatch.of(scenes, self.dtype, self.device)
+        threads = self.batch_threads(len(batch.scenes))
+        if threads > 1:
+            result, self.timings = self._simulate_in_threads(batch, outputs, threads)
+        else:
+            result, self.timings = self._simulate_batch(batch, outputs)
+        return result
+
+    def batch_threads(self, scenes: int) -> int:
+        """How many Python threads a call of ``scenes`` scenes runs in, each on one torch thread.
+
+        On the CPU, eager, with built-in components: one per torch intra-op thread
+        (``torch.get_num_threads()``), at most one per scene. A scene's ops are small (a 294^2
+        plane is 86,000 values), so two intra-op threads sped a batch of 8 `fast` scenes up
+        1.18 times, and two threads of whole scenes 1.48 times (docs/simulator.md). Otherwise
+        1: on a GPU the device is the parallelism; ``torch.compile``'s frames are not made for
+        threads; a plugin may hold state. ``torch.set_num_threads(1)`` keeps every call on
+        its caller's thread.
+        """
+        if self.device.type != "cpu" or self.config.compile or not self._thread_safe:
+            return 1
+        return max(1, min(scenes, torch.get_num_threads()))
+
+    def _simulate_in_threads(
+        self, batch: SceneBatch, outputs: Iterable[str] | None, threads: int
+    ) -> tuple[dict[str, Tensor], dict[str, float]]:
+        """``_simulate_batch`` of consecutive parts of the batch in ``threads`` threads, joined.
+
+        Each scene's layers do not depend on its batch (tested bitwise), so the parts joined
+        are the whole batch's. The wakes are solved first, here, on every torch thread, so
+        that no two parts solve the same one; each part then runs torch on one thread, and
+        this thread's torch threads are set back after.
+        """
+        outputs = None if outputs is None else tuple(outputs)
         plan = self.plan(outputs)
-        self.timings, self._nested = {}, 0.0
+        self._clock.timings, self._clock.nested = {}, 0.0
+        if plan.runs("sea") or "wake_elevation" in plan.outputs:
+            ships = {(s.ship, s.ship_speed, s.heading): s for s in batch.scenes if s.ship != NO_SHIP}
+            for scene in ships.values():
+                self._timed("wake", self._solved_wake, scene)
+        before = dict(self._clock.timings)
+        b = len(batch.scenes)
+        parts = [batch.scenes[i * b // threads : (i + 1) * b // threads] for i in range(threads)]
+
+        def run(part: list[Scene]) -> tuple[dict[str, Tensor], dict[str, float]]:
+            torch.set_num_threads(1)  # this thread's own setting (OpenMP's and MKL's are per thread)
+            return self._simulate_batch(SceneBatch.of(part, self.dtype, self.device), outputs)
+
+        previous = torch.get_num_threads()
+        try:
+            with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="wakeml-simulate") as pool:
+                done = list(pool.map(run, parts))
+        finally:
+            torch.set_num_threads(previous)
+        timings = before
+        for _, part_timings in done:
+            for stage, seconds in part_timings.items():
+                timings[stage] = timings.get(stage, 0.0) + seconds
+        return joined([r for r, _ in done], [len(p) for p in parts]), timings
+
+    def _simulate_batch(
+        self, batch: SceneBatch, outputs: Iterable[str] | None
+    ) -> tuple[dict[str, Tensor], dict[str, float]]:
+        """``simulate`` of ``batch`` on the calling thread, and its stage timings."""
+        plan = self.plan(outputs)
+        self._clock.timings, self._clock.nested = {}, 0.0
         b, n = len(batch.scenes), plan.grid_size
         beta = range_to_velocity(self.config.radar, batch.incidence)
         has_ship = any(scene.ship != NO_SHIP for scene in batch.scenes)
@@ -222,7 +299,7 @@ class SarSimulator:
         if "reference_nrcs" in run.layers:
             result["reference_nrcs"] = run.layers["reference_nrcs"].reshape(b).to(torch.float64).cpu()
         result.update(run.ship)
-        return result
+        return result, self._clock.timings
 
     # ---------------------------------------------------------------- stages
     def _run_sea(self, run: _Run) -> None:
@@ -285,14 +362,15 @@ class SarSimulator:
     def _timed(self, stage: str, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(*args)``, its time added to ``timings[stage]`` less that of the timed calls inside
         it (the echo inside ``intensity``), so that the entries add up to the call's time."""
-        outer, self._nested = self._nested, 0.0
+        clock = self._clock
+        outer, clock.nested = clock.nested, 0.0
         start = time.perf_counter()
         try:
             return fn(*args)
         finally:
             elapsed = time.perf_counter() - start
-            self.timings[stage] = self.timings.get(stage, 0.0) + elapsed - self._nested
-            self._nested = outer + elapsed
+            clock.timings[stage] = clock.timings.get(stage, 0.0) + elapsed - clock.nested
+            clock.nested = outer + elapsed
 
     # ------------------------------------------------------------------ wake
     def hull(self, scene: Scene) -> Hull:
@@ -352,6 +430,25 @@ class SarSimulator:
         """Psi(k) [m^4] of the scene's sea on the internal grid, 0 outside the carried band."""
         scale = self._sea.amplitude_scale(scene)
         return scale**2 / (2.0 * self.dk * self.dk)
+
+
+def joined(parts: list[dict[str, Tensor]], sizes: list[int]) -> dict[str, Tensor]:
+    """The results of consecutive parts of a batch as the whole batch's: per-scene tensors
+    concatenated, the grid's 0-d figures taken once, and a per-scene ship figure that a part
+    without a ship lacks filled with NaN for that part's scenes (as a batch fills its own)."""
+    out: dict[str, Tensor] = {}
+    for key in dict.fromkeys(k for part in parts for k in part):
+        first = next(part[key] for part in parts if key in part)
+        if first.dim() == 0:
+            out[key] = first
+            continue
+        out[key] = torch.cat(
+            [
+                part[key] if key in part else torch.full((size,), math.nan, dtype=first.dtype)
+                for part, size in zip(parts, sizes, strict=True)
+            ]
+        )
+    return out
 
 
 _SIMULATORS: LruCache[Simulator] = LruCache(4)
