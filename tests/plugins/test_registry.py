@@ -164,7 +164,7 @@ def test_two_packages_claiming_one_name_must_be_chosen_between(site):
     [
         (
             "cropped",
-            r"denoiser 'cropped' \(fake-bad 1\.0\) returned shape \(1, 73, 72\) for a \(B, H, W\) intensity, expected \(1, 73, 73\)",
+            r"denoiser 'cropped' \(fake-bad 1\.0\) returned shape \(1, 75, 74\) for a \(B, H, W\) intensity, expected \(1, 75, 75\)",
         ),
         (
             "doubled",
