@@ -42,7 +42,7 @@ def as_sim_config(sim: SimConfig | dict[str, Any] | None) -> SimConfig:
 def stream_sim_config(sim: SimConfig, sampling: "StreamSampling") -> SimConfig:
     """The stream's simulator settings: ``sim``, except that a continuous stream leaves
     ``sim.wake.rotate`` off unless it is set. There every wake has a speed of its own, so a
-    heading-0 solve (2.7x a direct one at ``standard``) would never be reused."""
+    heading-0 solve (2.6x a direct one at ``standard``) would never be reused."""
     if sampling.mode != "continuous" or sim.wake.rotate is not None:
         return sim
     return dataclasses.replace(sim, wake=dataclasses.replace(sim.wake, rotate=False))
