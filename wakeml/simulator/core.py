@@ -223,7 +223,7 @@ class SarSimulator:
         On the CPU, eager, with built-in components: one per torch intra-op thread
         (``torch.get_num_threads()``), at most one per scene. A scene's ops are small (a 294^2
         plane is 86,000 values), so two intra-op threads sped a batch of 8 `fast` scenes up
-        1.18 times, and two threads of whole scenes 1.48 times (docs/simulator.md). Otherwise
+        1.19 times, and two threads of whole scenes 1.49 times (docs/simulator.md). Otherwise
         1: on a GPU the device is the parallelism; ``torch.compile``'s frames are not made for
         threads; a plugin may hold state. ``torch.set_num_threads(1)`` keeps every call on
         its caller's thread.
