@@ -141,6 +141,9 @@ def test_a_batch_split_over_threads_equals_it_on_one_bitwise(small_sim, torch_th
     alone = simulator.simulate(scenes)
     torch_threads(3)
     assert simulator.batch_threads(len(scenes)) == 3 and simulator.batch_threads(2) == 2
+    torch_threads(16)  # at most four parts, each on its share of the threads
+    assert simulator.batch_threads(len(scenes)) == 4
+    torch_threads(3)
     split = SarSimulator(sim).simulate(scenes)  # its own caches: every wake solved in the call
     assert set(split) == set(alone)
     for name, values in alone.items():

@@ -71,6 +71,12 @@ class _Run:
     ship: dict[str, Tensor] = field(default_factory=dict)
 
 
+MAX_BATCH_THREADS = 4
+"""The most Python threads a batch runs in: each holds Python's lock while it dispatches an op
+(some thousand a scene), so past a few, threads wait on one another rather than on the cores;
+a many-core machine gives each part several torch threads instead."""
+
+
 class _Clock(threading.local):
     """The stage timings of the call the current thread runs (``SarSimulator._timed``)."""
 
@@ -218,10 +224,12 @@ class SarSimulator:
         return result
 
     def batch_threads(self, scenes: int) -> int:
-        """How many Python threads a call of ``scenes`` scenes runs in, each on one torch thread.
+        """How many Python threads a call of ``scenes`` scenes runs in (``MAX_BATCH_THREADS`` at
+        most), each on an equal share of the torch threads.
 
         On the CPU, eager, with built-in components: one per torch intra-op thread
-        (``torch.get_num_threads()``), at most one per scene. A scene's ops are small (a 294^2
+        (``torch.get_num_threads()``), at most one per scene and ``MAX_BATCH_THREADS``; on two
+        cores, two threads on one torch thread each. A scene's ops are small (a 294^2
         plane is 86,000 values), so two intra-op threads sped a batch of 8 `fast` scenes up
         1.19 times, and two threads of whole scenes 1.49 times (docs/simulator.md). Otherwise
         1: on a GPU the device is the parallelism; ``torch.compile``'s frames are not made for
@@ -230,7 +238,7 @@ class SarSimulator:
         """
         if self.device.type != "cpu" or self.config.compile or not self._thread_safe:
             return 1
-        return max(1, min(scenes, torch.get_num_threads()))
+        return max(1, min(scenes, torch.get_num_threads(), MAX_BATCH_THREADS))
 
     def _simulate_in_threads(
         self, batch: SceneBatch, outputs: Iterable[str] | None, threads: int
@@ -239,8 +247,8 @@ class SarSimulator:
 
         Each scene's layers do not depend on its batch (tested bitwise), so the parts joined
         are the whole batch's. The wakes are solved first, here, on every torch thread, so
-        that no two parts solve the same one; each part then runs torch on one thread, and
-        this thread's torch threads are set back after.
+        that no two parts solve the same one; each part then runs torch on its share of the
+        threads, and this thread's torch threads are set back after.
         """
         outputs = None if outputs is None else tuple(outputs)
         plan = self.plan(outputs)
@@ -252,12 +260,13 @@ class SarSimulator:
         before = dict(self._clock.timings)
         b = len(batch.scenes)
         parts = [batch.scenes[i * b // threads : (i + 1) * b // threads] for i in range(threads)]
+        previous = torch.get_num_threads()
 
         def run(part: list[Scene]) -> tuple[dict[str, Tensor], dict[str, float]]:
-            torch.set_num_threads(1)  # this thread's own setting (OpenMP's and MKL's are per thread)
+            # This thread's own setting (OpenMP's and MKL's are per thread): one on two cores.
+            torch.set_num_threads(max(1, previous // threads))
             return self._simulate_batch(SceneBatch.of(part, self.dtype, self.device), outputs)
 
-        previous = torch.get_num_threads()
         try:
             with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="wakeml-simulate") as pool:
                 done = list(pool.map(run, parts))
