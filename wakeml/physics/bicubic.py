@@ -46,7 +46,7 @@ def bicubic_sampling_matrix(rows: Tensor, cols: Tensor, shape: tuple[int, int], 
     height, width = shape
     if height * width >= 2**31 or 16 * rows.numel() >= 2**31:
         raise ValueError(f"a {height} x {width} field read at {rows.numel()} points is past int32 indices")
-    taps = torch.arange(-1, 3, device=rows.device)
+    taps = torch.arange(-1, 3, dtype=torch.int32, device=rows.device)
     low_row, low_col = rows.reshape(-1).floor(), cols.reshape(-1).floor()
     row_weights = keys_cubic_weights((rows.reshape(-1) - low_row).to(dtype))
     col_weights = keys_cubic_weights((cols.reshape(-1) - low_col).to(dtype))
@@ -57,11 +57,11 @@ def bicubic_sampling_matrix(rows: Tensor, cols: Tensor, shape: tuple[int, int], 
     if inside:
         # One base index per point and a fixed offset per tap: one pass over the indices.
         base = torch.addcmul(low_col, low_row, torch.tensor(float(width), dtype=low_row.dtype))
-        offsets = (taps[:, None] * width + taps[None, :]).reshape(-1).to(torch.int32)
+        offsets = (taps[:, None] * width + taps[None, :]).reshape(-1)
         columns = (base.to(torch.int32)[:, None] + offsets).reshape(-1)
     else:
-        tap_rows = low_row.to(torch.int32)[None] + taps[:, None].to(torch.int32)
-        tap_cols = low_col.to(torch.int32)[None] + taps[:, None].to(torch.int32)
+        tap_rows = low_row.to(torch.int32)[None] + taps[:, None]
+        tap_cols = low_col.to(torch.int32)[None] + taps[:, None]
         row_weights = row_weights * ((tap_rows >= 0) & (tap_rows < height))
         col_weights = col_weights * ((tap_cols >= 0) & (tap_cols < width))
         tap_rows, tap_cols = tap_rows.clamp(0, height - 1), tap_cols.clamp(0, width - 1)

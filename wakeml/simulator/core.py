@@ -253,8 +253,8 @@ class SarSimulator:
         outputs = None if outputs is None else tuple(outputs)
         plan = self.plan(outputs)
         self._clock.timings, self._clock.nested = {}, 0.0
-        if plan.runs("sea") or "wake_elevation" in plan.outputs:
-            ships = {(s.ship, s.ship_speed, s.heading): s for s in batch.scenes if s.ship != NO_SHIP}
+        if plan.uses_wake:
+            ships = {_wake_key(s): s for s in batch.scenes if s.ship != NO_SHIP}
             for scene in ships.values():
                 self._timed("wake", self._solved_wake, scene)
         before = dict(self._clock.timings)
@@ -287,7 +287,7 @@ class SarSimulator:
         b, n = len(batch.scenes), plan.grid_size
         beta = range_to_velocity(self.config.radar, batch.incidence)
         has_ship = any(scene.ship != NO_SHIP for scene in batch.scenes)
-        needs_wake = has_ship and (plan.runs("sea") or "wake_elevation" in plan.outputs)
+        needs_wake = has_ship and plan.uses_wake
         wake, removed = self._timed("wake", self._wake_batch, batch) if needs_wake else (None, [])
         run = _Run(batch, plan, beta, wake)
         if plan.applies("breaking") and needs_wake:
@@ -422,7 +422,7 @@ class SarSimulator:
                 fields = {**fields, "turbulent_damping": band}
             return fields, removed
 
-        return self._wakes.get((scene.ship, scene.ship_speed, scene.heading), solve)
+        return self._wakes.get(_wake_key(scene), solve)
 
     def _wake_batch(self, batch: SceneBatch) -> tuple[dict[str, Tensor], list[float]]:
         """The batch's wake fields (zero for scenes without a ship) and the share of each wake's
@@ -439,6 +439,11 @@ class SarSimulator:
         """Psi(k) [m^4] of the scene's sea on the internal grid, 0 outside the carried band."""
         scale = self._sea.amplitude_scale(scene)
         return scale**2 / (2.0 * self.dk * self.dk)
+
+
+def _wake_key(scene: Scene) -> tuple[str, float, float]:
+    """What a scene's wake depends on: its ship, speed and heading."""
+    return scene.ship, scene.ship_speed, scene.heading
 
 
 def joined(parts: list[dict[str, Tensor]], sizes: list[int]) -> dict[str, Tensor]:

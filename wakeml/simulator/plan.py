@@ -66,6 +66,10 @@ SHIP_FEATURES: dict[str, str | None] = {
 ``sim.ship_echo``)."""
 
 
+def _uses_wake(stages: Iterable[str], outputs: Iterable[str]) -> bool:
+    return "sea" in stages or "wake_elevation" in outputs
+
+
 def stages_of(layer: str) -> tuple[str, ...]:
     """The stages ``layer`` needs, in order."""
     if layer in NORMALISED:
@@ -130,7 +134,7 @@ class Plan:
         strange = sorted(switched_on - set(SHIP_FEATURES))
         if strange:
             raise ParameterError(f"unknown ship feature(s) {strange}; valid: {', '.join(SHIP_FEATURES)}")
-        uses_wake = "sea" in needed or "wake_elevation" in requested
+        uses_wake = _uses_wake(needed, requested)
         planned = tuple(
             name
             for name, stage in SHIP_FEATURES.items()
@@ -145,6 +149,11 @@ class Plan:
             grid_spacing_m=grid_spacing_m,
             features=planned,
         )
+
+    @property
+    def uses_wake(self) -> bool:
+        """Whether a scene's ship wake is needed: by the sea stage, or as ``wake_elevation``."""
+        return _uses_wake(self.stages, self.outputs)
 
     def keeps(self, layer: str) -> bool:
         """Whether ``layer`` is returned, or a returned variant is normalised from it: a stage
