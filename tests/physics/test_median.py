@@ -53,16 +53,48 @@ def test_plan_frees_every_plane_but_the_result():
 
 
 @pytest.mark.parametrize("size", [3, 5, 7])
-def test_median_in_strips_of_rows_equals_scipy(monkeypatch, size):
-    monkeypatch.setattr(median, "STRIP_PLANE_BYTES", 1)  # strips of the least height, 16 rows
+@pytest.mark.parametrize("rows", [16, 45])
+def test_median_in_strips_of_rows_or_whole_equals_scipy(size, rows):
     image = torch.rand(2, 45, 31, generator=torch.Generator().manual_seed(size), dtype=torch.float64)
     expected = ndimage.median_filter(image.numpy(), size=(1, size, size), mode="reflect")
-    assert np.array_equal(median_filter(image, size).numpy(), expected)
+    padded = pad_image(image, size // 2, "reflect")
+    out = median._in_strips(padded, median_plan(size), 45, 31, rows)
+    assert np.array_equal(out.numpy(), expected)
 
 
-def test_a_seed_sized_image_is_filtered_in_strips_that_equal_scipy():
+def test_a_seed_sized_image_in_strips_and_whole_equals_scipy():
     image = torch.rand(1, 291, 291, generator=torch.Generator().manual_seed(9))
-    padded_row_bytes = (291 + 4) * 4
-    assert median.STRIP_PLANE_BYTES // padded_row_bytes < 291  # several strips
     expected = ndimage.median_filter(image.numpy(), size=(1, 5, 5), mode="reflect")
+    padded = pad_image(image, 2, "reflect")
+    strips = median.STRIP_PLANE_BYTES // ((291 + 4) * 4)
+    assert strips < 291  # several strips
+    for rows in (strips, 291):
+        assert np.array_equal(median._in_strips(padded, median_plan(5), 291, 291, rows).numpy(), expected)
     assert np.array_equal(median_filter(image, 5).numpy(), expected)
+
+
+@pytest.mark.parametrize("quicker", ["whole", "strips"])
+def test_strip_rows_keeps_the_quicker_way_once_per_shape(monkeypatch, quicker):
+    monkeypatch.setattr(median, "_STRIP_ROWS", {})
+    timed = []
+
+    def fake_time(padded, plan, height, width, rows):
+        timed.append(rows)
+        return 1.0 if (rows == height) == (quicker == "whole") else 2.0
+
+    monkeypatch.setattr(median, "_timed", fake_time)
+    padded = torch.zeros(1, 204, 204)
+    strips = median.STRIP_PLANE_BYTES // (204 * 4)
+    expected = 200 if quicker == "whole" else strips
+    assert median.strip_rows(padded, 5, 200, 200) == expected
+    assert sorted(set(timed)) == sorted({strips, 200}) and len(timed) == 2 * median.TIMING_RUNS
+    assert median.strip_rows(padded, 5, 200, 200) == expected  # kept: not timed again
+    assert len(timed) == 2 * median.TIMING_RUNS
+    median.strip_rows(torch.zeros(1, 304, 304), 5, 300, 300)  # another shape is timed anew
+    assert len(timed) == 4 * median.TIMING_RUNS
+
+
+def test_strip_rows_of_an_image_of_one_strip_is_its_height_untimed(monkeypatch):
+    monkeypatch.setattr(median, "_STRIP_ROWS", {})
+    monkeypatch.setattr(median, "_timed", lambda *args: pytest.fail("timed an image of one strip"))
+    assert median.strip_rows(torch.zeros(1, 24, 24), 5, 20, 20) == 20

@@ -20,7 +20,9 @@ values holds 314.
 
 import functools
 import math
+import time
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 from torch import Tensor
@@ -221,26 +223,71 @@ def _median_planes(padded: Tensor, plan: MedianPlan, height: int, width: int) ->
 
 
 STRIP_PLANE_BYTES = 96 * 1024
-"""About the size of one plane of a strip: the strip's few tens of live planes then stay in
-the core's cache (at 291 x 291, 83-row strips took 0.7 times the whole image's time)."""
+"""About the size of one plane of a strip, the other way to run a plan than the whole image:
+a strip's few tens of live planes then stay in a core's cache. Which is quicker depends on
+the machine (``strip_rows``): at 291 x 291, 83-row strips took 0.7 times the whole image's time
+on an Intel Xeon, and the whole image 0.62 times the strips' on an AMD EPYC (1.6 against
+2.6 ms, and 2.4 against 5.5 ms with two threads filtering at once)."""
+
+TIMING_RUNS = 3
+"""Runs of each way timed by ``strip_rows`` (the quickest counts)."""
+
+_STRIP_ROWS: dict[tuple[Any, ...], int] = {}
+
+
+def strip_rows(padded: Tensor, size: int, height: int, width: int) -> int:
+    """The rows per strip that filter images shaped as ``padded`` quickest here: the whole
+    image's height, or strips of planes of about ``STRIP_PLANE_BYTES``.
+
+    Both give the same values (the plan is per pixel), so the choice is made once per shape,
+    dtype, device and thread count by timing both on ``padded``, as FFT libraries plan a
+    transform's size, and is kept for the process. It is timed where it is first needed, so
+    under the load it runs under: two threads filtering at once favour fewer, larger passes.
+    """
+    key = (tuple(padded.shape), padded.dtype, padded.device.type, torch.get_num_threads(), size)
+    rows = _STRIP_ROWS.get(key)
+    if rows is not None:
+        return rows
+    plane_row = padded[..., 0, :].numel() * padded.element_size()
+    strips = max(16, STRIP_PLANE_BYTES // max(1, plane_row))
+    rows = height
+    if strips < height:
+        plan = _plan_outside_compilation(size)
+        quickest = {
+            candidate: min(_timed(padded, plan, height, width, candidate) for _ in range(TIMING_RUNS))
+            for candidate in (height, strips)
+        }
+        rows = min(quickest, key=quickest.__getitem__)
+    return _STRIP_ROWS.setdefault(key, rows)
+
+
+def _timed(padded: Tensor, plan: MedianPlan, height: int, width: int, rows: int) -> float:
+    start = time.perf_counter()
+    _in_strips(padded, plan, height, width, rows)
+    return time.perf_counter() - start
 
 
 def median_of_padded(padded: Tensor, size: int, height: int, width: int) -> Tensor:
-    """The size x size median of each window of an already padded image, in strips of rows.
+    """The size x size median of each window of an already padded image, whole or in strips of
+    rows, whichever is quicker on this machine (``strip_rows``).
 
     Under ``torch.compile`` the image is one strip: inductor fuses the plan into one loop.
     """
     plan = _plan_outside_compilation(size)
-    plane_row = padded[..., 0, :].numel() * padded.element_size()
-    rows = max(16, STRIP_PLANE_BYTES // max(1, plane_row))
-    if rows >= height or torch.compiler.is_compiling():
+    if torch.compiler.is_compiling():
+        return run_median_plan(padded, plan, height, width)
+    return _in_strips(padded, plan, height, width, strip_rows(padded, size, height, width))
+
+
+def _in_strips(padded: Tensor, plan: MedianPlan, height: int, width: int, rows: int) -> Tensor:
+    if rows >= height:
         return run_median_plan(padded, plan, height, width)
     out = padded.new_empty((*padded.shape[:-2], height, width))
     for top in range(0, height, rows):
         count = min(rows, height - top)
-        strip = padded[..., top : top + count + size - 1, :]
+        strip = padded[..., top : top + count + plan.size - 1, :]
         out[..., top : top + count, :] = _median_planes(strip, plan, count, width)
     return out
 
 
-__all__ = ["MedianPlan", "median_of_padded", "median_plan", "run_median_plan"]
+__all__ = ["MedianPlan", "median_of_padded", "median_plan", "run_median_plan", "strip_rows"]
