@@ -7,6 +7,7 @@ from tests.conftest import SMALL_SIM
 from wakeml import SarSimulator, Scene
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
+from wakeml.simulator.batch import SceneBatch, stack
 
 TABLE_TOLERANCE = 2e-4
 """Relative L2 distance of the tabulated NRCS from every pixel's (measured: up to 1.4e-4 at
@@ -51,25 +52,33 @@ def test_a_finer_table_comes_closer():
 
 
 def test_a_flat_sea_reads_its_one_facet():
-    backscatter = SarSimulator({**SMALL_SIM, "facet_table": 64})._backscatter
-    every_pixel = SarSimulator({**SMALL_SIM, "facet_table": 0})._backscatter
-    shape = (1, 12, 10)
-    flat = torch.zeros(shape)
-    args = (
-        torch.full((1, 1, 1), 0.6),
-        flat,
-        flat,
-        None,
-        torch.full((1, 1, 1), 7.0),
-        torch.full((1, 1, 1), 0.3),
-        backscatter._bragg_log_spectrum(7.0)[None],
-        None,
-        torch.tensor([[[0.02], [1.1]]]),
-    )
-    tabulated = backscatter._facet_pixels(*args)
-    direct = every_pixel._facet_pixels(*args)
-    assert torch.isfinite(tabulated).all()
+    tabulated_sim = SarSimulator({**SMALL_SIM, "facet_table": 64})
+    every_pixel_sim = SarSimulator({**SMALL_SIM, "facet_table": 0})
+    batch = SceneBatch.of([Scene(wind_speed=7.0, wind_dir=17.0, incidence=34.4)], torch.float32, "cpu")
+    flat = torch.zeros(1, 12, 10)
+    sea = {"slope_x": flat, "slope_y": flat}
+    tabulated = tabulated_sim._backscatter(batch, sea)
+    direct = every_pixel_sim._backscatter(batch, sea)
+    assert torch.isfinite(tabulated).all() and (tabulated > 0).all()
     torch.testing.assert_close(tabulated, direct, rtol=1e-5, atol=0.0)
+
+
+def test_a_batchs_tables_are_each_scenes_own_bitwise():
+    backscatter = SarSimulator(
+        {**SMALL_SIM, "facet_table": 48, "radar": {"unresolved_tilt": True}}
+    )._backscatter
+    scenes = SCENES
+    batch = SceneBatch.of(scenes, torch.float32, "cpu")
+    slopes = torch.randn(2, len(scenes), 20, 16, generator=torch.Generator().manual_seed(4)) * 0.1
+    spectra = stack([backscatter._bragg_log_spectrum(s.wind_speed) for s in scenes])
+    offsets = (3.0 * stack([backscatter._unresolved_slope_variances(s) for s in scenes])).sqrt()
+    zones = stack([backscatter._breaking_zones(s) for s in scenes])
+    args = (batch.incidence, slopes[0], slopes[1], batch.wind_speed, batch.wind_dir, spectra, offsets, zones)
+    together = backscatter._facet_tables(*args)
+    for i in range(len(scenes)):
+        alone = backscatter._facet_tables(*(a[i : i + 1] for a in args))
+        for whole, own in zip(together, alone, strict=True):
+            assert torch.equal(whole[i : i + 1], own)
 
 
 def test_each_scene_has_its_own_table():

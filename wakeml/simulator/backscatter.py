@@ -75,6 +75,8 @@ class Backscatter:
         self._bragg_log_k = (low, (high - low) / (TABLE_POINTS - 1))
         self.facet_table = config.resolved_facet_table
         self._pixels = fused(self._facet_pixels, config.compile)
+        self._tables = fused(self._facet_tables, config.compile)
+        self._table_reads = fused(self._table_pixels, config.compile)
 
     def __call__(
         self, batch: SceneBatch, sea: dict[str, Tensor], bragg_damping: Tensor | None = None
@@ -94,6 +96,29 @@ class Backscatter:
             else None
         )
         zones = stack([self._breaking_zones(s) for s in batch.scenes]) if self.breaking_zones else None
+        if self.facet_table:
+            # The batch's tables in one pass of a few hundred small ops (each scene's own values:
+            # the work is per node), then the reads and the rest per pixel, scene by scene.
+            tables = self._tables(
+                batch.incidence,
+                sea["slope_x"],
+                sea["slope_y"],
+                batch.wind_speed,
+                batch.wind_dir,
+                log_spectra,
+                offsets,
+                zones,
+            )
+            return scene_by_scene(
+                self._table_reads,
+                len(batch.scenes),
+                sea["slope_x"],
+                sea["slope_y"],
+                *tables,
+                sea.get("hydrodynamic"),
+                zones,
+                bragg_damping,
+            )
         return scene_by_scene(
             self._pixels,
             len(batch.scenes),
@@ -122,11 +147,9 @@ class Backscatter:
         zones: Tensor | None = None,
         bragg_damping: Tensor | None = None,
     ) -> Tensor:
-        """The per-pixel part of ``__call__``: tensors in, sigma0 out (fused by ``sim.compile``).
-
-        The facets' returns are evaluated at every pixel, or with ``sim.facet_table`` read from
-        a table over the scene's slopes (``_tabulated``); the turbulent damping, the breaking
-        zones' share and the hydrodynamic modulation then act per pixel (``_mixed``).
+        """sigma0 with the facets' returns evaluated at every pixel (``sim.facet_table`` 0): tensors
+        in, sigma0 out (fused by ``sim.compile``). The turbulent damping, the breaking zones'
+        share and the hydrodynamic modulation then act per pixel (``_mixed``).
 
         Args:
             incidence, wind, wind_dir: theta [rad], U10 [m/s], the wind's direction [rad], (B, 1, 1).
@@ -137,23 +160,37 @@ class Backscatter:
             bragg_damping: the fraction of the Bragg spectrum removed (B, rows, n), or None.
         """
         tilt_factor = None if zones is None else zones[:, 1:2]
-
-        def returns(sx: Tensor, sy: Tensor) -> tuple[Tensor, ...]:
-            return self._facet_returns(incidence, sx, sy, wind, wind_dir, log_spectra, offsets, tilt_factor)
-
-        parts = self._tabulated(returns, slope_x, slope_y) if self.facet_table else returns(slope_x, slope_y)
+        parts = self._facet_returns(
+            incidence, slope_x, slope_y, wind, wind_dir, log_spectra, offsets, tilt_factor
+        )
         return _mixed(parts, zones, bragg_damping, hydrodynamic)
 
-    def _tabulated(
-        self, returns: Callable[[Tensor, Tensor], tuple[Tensor, ...]], slope_x: Tensor, slope_y: Tensor
-    ) -> tuple[Tensor, ...]:
-        """``returns(slope_x, slope_y)`` read from a table over each scene's slopes (R6).
+    def _facet_tables(
+        self,
+        incidence: Tensor,
+        slope_x: Tensor,
+        slope_y: Tensor,
+        wind: Tensor,
+        wind_dir: Tensor,
+        log_spectra: Tensor,
+        offsets: Tensor | None,
+        zones: Tensor | None,
+    ) -> tuple[Tensor, Tensor, Tensor, Tensor, Tensor]:
+        """The logarithm of the facets' returns on a table over each scene's slopes (R6), and
+        where its nodes lie (fused by ``sim.compile``).
 
         A facet's returns depend on the pixel through its two slopes only; the rest is the
         scene's (wind, look, incidence). So they are evaluated on ``sim.facet_table``^2
         nodes spanning the scene's own slope extents (no cache, so a scene does not depend on
-        what came before it) and read back by bilinear interpolation of their logarithm,
-        which the tilt makes nearly linear in the slope (``torch.nn.functional.grid_sample``).
+        what came before it), and read back by bilinear interpolation of their logarithm,
+        which the tilt makes nearly linear in the slope (``_table_pixels``). A batch's tables are
+        made in one go: each node's values are its scene's alone.
+
+        Args: those of ``_facet_pixels``.
+
+        Returns:
+            ln of the returns (B, C, nodes, nodes), and the lowest slope and the span of each
+            axis, (B, 1, 1) each: low_x, span_x, low_y, span_y.
         """
         nodes = self.facet_table
         unit = torch.linspace(0.0, 1.0, nodes, dtype=slope_x.dtype, device=slope_x.device)
@@ -166,8 +203,29 @@ class Backscatter:
         (low_x, span_x), (low_y, span_y) = extents
         node_x = (low_x + span_x * unit[:, None]).expand(-1, nodes, nodes)
         node_y = (low_y + span_y * unit[None, :]).expand(-1, nodes, nodes)
+        tilt_factor = None if zones is None else zones[:, 1:2]
+        returns = self._facet_returns(
+            incidence, node_x, node_y, wind, wind_dir, log_spectra, offsets, tilt_factor
+        )
         tiny = torch.finfo(slope_x.dtype).tiny
-        log_table = torch.stack([part.clamp_min(tiny).log() for part in returns(node_x, node_y)], dim=1)
+        log_table = torch.stack([part.clamp_min(tiny).log() for part in returns], dim=1)
+        return log_table, low_x, span_x, low_y, span_y
+
+    def _table_pixels(
+        self,
+        slope_x: Tensor,
+        slope_y: Tensor,
+        log_table: Tensor,
+        low_x: Tensor,
+        span_x: Tensor,
+        low_y: Tensor,
+        span_y: Tensor,
+        hydrodynamic: Tensor | None,
+        zones: Tensor | None,
+        bragg_damping: Tensor | None,
+    ) -> Tensor:
+        """sigma0 with the facets' returns read from their table (``_facet_tables``), per pixel
+        (fused by ``sim.compile``); the damping, the zones and the modulation as in ``_facet_pixels``."""
         # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes.
         # One pass per axis, s (2 / span) + (-1 - low (2 / span)), written straight into the
         # interleaved (x, y) pairs: a third of the time of three passes and a stack.
@@ -175,7 +233,8 @@ class Backscatter:
         for axis, (slope, low, span) in enumerate(((slope_y, low_y, span_y), (slope_x, low_x, span_x))):
             scale = 2.0 / span
             torch.addcmul(-1.0 - low * scale, slope, scale, out=where[..., axis])
-        return tuple(_read_table(log_table, where).exp().unbind(1))
+        parts = tuple(_read_table(log_table, where).exp().unbind(1))
+        return _mixed(parts, zones, bragg_damping, hydrodynamic)
 
     def _facet_returns(
         self,
