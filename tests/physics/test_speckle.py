@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from scipy import special
+from scipy import optimize, special, stats
 from scipy.integrate import quad
 
 from wakeml import plugins
@@ -150,3 +150,79 @@ def test_exponential_draws_equal_minus_log1p_of_minus_u_to_an_ulp():
     draws = speckle.sample_unit_gamma((100_000,), 1.0, torch.Generator().manual_seed(7), "cpu")
     expected = -torch.log1p(-uniform)
     assert float(((draws - expected).abs() / expected.clamp_min(1e-300)).max()) <= 4.5e-16
+
+
+def _k_one_look_quantile_by_quadrature(k: int, nu: float) -> float:
+    """ln Q(k / 2^53) of one-look K intensity from scipy's quadrature of the density (N2), by root finding."""
+    u = k * 2.0**-53
+
+    def density(x: float) -> float:
+        return float(speckle.k_distribution_pdf(np.array(x), 1.0, nu))
+
+    if u <= 0.5:
+
+        def gap(log_x: float) -> float:
+            mass = quad(density, 0.0, math.exp(log_x), epsabs=0.0, epsrel=1e-12, limit=400)[0]
+            return math.log(mass) - math.log(u)
+    else:
+        tail = (2**53 - k) * 2.0**-53  # 1 - u, exactly
+
+        def gap(log_x: float) -> float:
+            mass = quad(density, math.exp(log_x), np.inf, epsabs=0.0, epsrel=1e-12, limit=400)[0]
+            return math.log(mass) - math.log(tail)
+
+    return optimize.brentq(gap, -38.0 if u < 1e-6 else -25.0, 6.0, xtol=1e-13)
+
+
+@pytest.mark.parametrize("nu", [1.5, 10.0, 30.0])
+def test_k_quantile_table_matches_the_quadrature_of_the_density(nu):
+    rng = np.random.default_rng(int(nu))
+    k = np.concatenate([[1, 2, 1000], 2**53 - np.array([1, 2, 1000]), rng.integers(1, 2**53, 6)])
+    table = speckle.k_quantile_table(nu).quantile(torch.from_numpy(k * 2.0**-53)).numpy()
+    expected = np.array([_k_one_look_quantile_by_quadrature(int(i), nu) for i in k])
+    # ln Q within 1e-10: the table's interpolation and the quadrature's own tolerance.
+    assert np.abs(np.log(table) - expected).max() < 1e-10
+
+
+def test_one_draw_of_k_intensity_follows_texture_times_speckle():
+    shape = (400, 500)
+    one = speckle.sample_unit_k_one_look(shape, 10.0, torch.Generator().manual_seed(11), "cpu")
+    texture = speckle.sample_unit_gamma(shape, 10.0, torch.Generator().manual_seed(12), "cpu")
+    product = texture * speckle.sample_unit_gamma(shape, 1.0, torch.Generator().manual_seed(13), "cpu")
+    assert one.dtype == torch.float64 and bool((one > 0).all()) and bool(torch.isfinite(one).all())
+    assert stats.ks_2samp(one.flatten().numpy(), product.flatten().numpy()).pvalue > 1e-3
+    second = speckle.k_distribution_moment(2, 1.0, 10.0)
+    tolerance = 5.0 * math.sqrt((speckle.k_distribution_moment(4, 1.0, 10.0) - second**2) / one.numel())
+    assert float(one.mean()) == pytest.approx(1.0, abs=0.01)
+    assert float(one.pow(2).mean()) == pytest.approx(second, abs=tolerance)
+
+
+@pytest.mark.parametrize(
+    ("looks", "nu", "single"),
+    [(1.0, 10.0, True), (1.0, 30.0, True), (1.0, 1.0, False), (1.0, 40.0, False), (2.0, 10.0, False)],
+)
+def test_k_speckle_draws_once_where_its_table_holds(looks, nu, single):
+    model = speckle.KSpeckle(looks=looks, nu=nu)
+    assert model.single_draw is single
+    image = torch.ones(1, 30, 40, dtype=torch.float64)
+    drawn = model(image, [torch.Generator().manual_seed(3)])
+    if single:
+        expected = speckle.sample_unit_k_one_look((30, 40), nu, torch.Generator().manual_seed(3), "cpu")
+        assert torch.equal(drawn[0], expected)
+    else:
+        generator = torch.Generator().manual_seed(3)
+        texture = speckle.sample_unit_gamma((30, 40), nu, generator, "cpu")
+        assert torch.equal(drawn[0], texture * speckle.sample_unit_gamma((30, 40), looks, generator, "cpu"))
+
+
+@pytest.mark.parametrize("nu", [1.0, 0.5, 30.5])
+def test_k_quantile_table_refuses_a_texture_it_is_not_made_for(nu):
+    with pytest.raises(ParameterError, match=r"nu = .*1.0 < nu <= 30.0"):
+        speckle.k_quantile_table(nu)
+
+
+def test_the_least_uniform_gives_a_small_positive_k_intensity():
+    table = speckle.k_quantile_table(10.0)
+    least = float(table.quantile(torch.zeros(1, dtype=torch.float64)))
+    # As u -> 0, F(I) = I E[1/tau] = I nu / (nu - 1), so Q(2^-53) = 2^-53 (nu - 1) / nu.
+    assert least == pytest.approx(2.0**-53 * 0.9, rel=1e-6)

@@ -7,7 +7,7 @@ classes are the built-in ``sim.speckle`` components (``wakeml.plugins.contracts.
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +15,7 @@ import torch
 from scipy import special
 from torch import Tensor
 
-from wakeml.errors import check_range
+from wakeml.errors import ParameterError, check_range
 from wakeml.plugins.contracts import NoiseStatistics
 
 
@@ -59,13 +59,13 @@ _LOGIT_LIMIT = math.log(2.0**53 - 1.0)
 
 
 @dataclass(frozen=True)
-class GammaQuantileTable:
-    """ln Q(u) of unit-mean gamma variables, as a cubic per interval in s = logit(u) = ln u - ln(1 - u).
+class QuantileTable:
+    """ln Q(u) of a positive variable, as a cubic per interval in s = logit(u) = ln u - ln(1 - u).
 
-    In s, ln Q is smooth everywhere and tends to straight lines at both ends
-    (ln Q ~ (ln u)/a near u = 0, and ln Q ~ ln(-ln(1 - u)) near u = 1), so a cubic Hermite
-    interpolant on evenly spaced nodes, through the exact values and slopes, holds it to about
-    1e-10 over the whole float64 range of u.
+    For the unit-mean gamma and K variables here, ln Q is smooth in s everywhere and tends to
+    straight lines or logarithms at both ends (for the gamma, ln Q ~ (ln u)/a near u = 0 and
+    ln Q ~ ln(-ln(1 - u)) near u = 1), so a cubic Hermite interpolant on evenly spaced nodes,
+    through the exact values and slopes, holds it to about 1e-10 over the whole float64 range of u.
 
     Attributes:
         start: s at the first node.
@@ -103,26 +103,129 @@ class GammaQuantileTable:
         return log_q.exp_()
 
 
-@functools.cache
-def gamma_quantile_table(concentration: float, nodes: int = QUANTILE_NODES) -> GammaQuantileTable:
-    """The ``GammaQuantileTable`` of Gamma(shape a, rate a), a = ``concentration``, built once per shape.
+def _logit_nodes(nodes: int) -> np.ndarray:
+    """s at the nodes of a ``QuantileTable``: evenly spaced over every float64 uniform torch draws."""
+    return np.linspace(-_LOGIT_LIMIT, _LOGIT_LIMIT, nodes)
 
-    The slope at each node is exact: d ln Q / ds = u (1 - u) / (Q p(Q)), with
-    p(x) = a^a x^(a-1) e^(-a x) / Gamma(a) the unit-mean density.
-    """
-    a = concentration
-    s = np.linspace(-_LOGIT_LIMIT, _LOGIT_LIMIT, nodes)
+
+def _hermite_table(s: np.ndarray, log_q: np.ndarray, log_q_density: np.ndarray) -> QuantileTable:
+    """The ``QuantileTable`` through ln Q at the nodes ``s``, with the exact slopes
+    d ln Q / ds = u (1 - u) / (Q p(Q)) from ln(Q p(Q)) (``log_q_density``)."""
     step = float(s[1] - s[0])
+    slope = np.exp(special.log_expit(s) + special.log_expit(-s) - log_q_density) * step
+    f0, f1, d0, d1 = log_q[:-1], log_q[1:], slope[:-1], slope[1:]
+    coefficients = np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1))
+    return QuantileTable(float(s[0]), step, torch.from_numpy(coefficients))
+
+
+@functools.cache
+def gamma_quantile_table(concentration: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
+    """The ``QuantileTable`` of Gamma(shape a, rate a), a = ``concentration``, built once per shape,
+    from scipy's inverse incomplete gamma functions; p(x) = a^a x^(a-1) e^(-a x) / Gamma(a)."""
+    a = concentration
+    s = _logit_nodes(nodes)
     q = np.empty_like(s)
     lower = s <= 0
     q[lower] = special.gammaincinv(a, special.expit(s[lower])) / a
     q[~lower] = special.gammainccinv(a, special.expit(-s[~lower])) / a
     log_q = np.log(q)
     log_q_density = a * math.log(a) + a * log_q - a * q - math.lgamma(a)
-    slope = np.exp(special.log_expit(s) + special.log_expit(-s) - log_q_density) * step
-    f0, f1, d0, d1 = log_q[:-1], log_q[1:], slope[:-1], slope[1:]
-    coefficients = np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1))
-    return GammaQuantileTable(float(s[0]), step, torch.from_numpy(coefficients))
+    return _hermite_table(s, log_q, log_q_density)
+
+
+SINGLE_DRAW_NU = (1.0, 30.0)
+"""The textures nu (above the first, up to the second) whose one-look K intensity is drawn in one
+inversion (``k_quantile_table``); elsewhere texture and speckle are drawn apart. Below 1 the
+density diverges at 0, and the distribution below the table's least node is no longer
+I E[1/tau]; up to 30 the table is tested against scipy's quadrature of the density (whose
+Bessel function overflows beyond, at the least uniforms). Sea clutter has nu ~ 0.5-20."""
+
+_GAUSS_LEGENDRE = np.polynomial.legendre.leggauss(8)
+
+
+def log_bessel_k(order: float, z: np.ndarray) -> np.ndarray:
+    """ln K_a(z) of the modified Bessel function of the second kind, z > 0, also where K_a(z)
+    overflows float64: there z is so small that K_a(z) = Gamma(|a|) (z / 2)^-|a| / 2 to float
+    rounding (the next term is (z / 2)^2 / (|a| - 1) of it, below 1e-18 for |a| <= 30)."""
+    a = abs(order)
+    with np.errstate(over="ignore"):
+        scaled = special.kve(a, z)
+    finite = np.isfinite(scaled)
+    out = np.empty_like(z)
+    out[finite] = np.log(scaled[finite]) - z[finite]
+    out[~finite] = math.lgamma(a) - math.log(2.0) - a * np.log(0.5 * z[~finite])
+    return out
+
+
+def k_one_look_log_density(intensity: np.ndarray, nu: float) -> np.ndarray:
+    """ln p(I) of unit-mean K intensity of one look (N2 with L = 1):
+    p(I) = 2 nu^((1 + nu)/2) I^((nu - 1)/2) K_(nu-1)(2 sqrt(nu I)) / Gamma(nu) [1/unit of I]."""
+    z = 2.0 * np.sqrt(nu * intensity)
+    return (
+        math.log(2.0)
+        - math.lgamma(nu)
+        + 0.5 * (1.0 + nu) * math.log(nu)
+        + 0.5 * (nu - 1.0) * np.log(intensity)
+        + log_bessel_k(nu - 1.0, z)
+    )
+
+
+def k_one_look_log_survival(intensity: np.ndarray, nu: float) -> np.ndarray:
+    """ln P(I' > I) of unit-mean K intensity of one look: E over the texture of e^(-I / tau), which is
+    2 (nu I)^(nu/2) K_nu(2 sqrt(nu I)) / Gamma(nu) (Jakeman & Pusey 1976)."""
+    z = 2.0 * np.sqrt(nu * intensity)
+    return math.log(2.0) - math.lgamma(nu) + 0.5 * nu * np.log(nu * intensity) + log_bessel_k(nu, z)
+
+
+def _density_integral(low: np.ndarray, high: np.ndarray, nu: float) -> np.ndarray:
+    """The integral of p(I) dI = I p(I) dt from t = ``low`` to ``high``, t = ln I, elementwise (8-point
+    Gauss-Legendre: I p(I) is smooth in t)."""
+    nodes, weights = _GAUSS_LEGENDRE
+    mid, half = 0.5 * (low + high), 0.5 * (high - low)
+    t = mid[..., None] + half[..., None] * nodes
+    return half * np.sum(weights * np.exp(t + k_one_look_log_density(np.exp(t), nu)), axis=-1)
+
+
+@functools.cache
+def k_quantile_table(nu: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
+    """The ``QuantileTable`` of unit-mean K intensity of one look and texture ``nu``, built once per nu.
+
+    Above the median, ln Q solves ln P(I > Q) = ln(1 - u) from its closed form; below, the
+    distribution function is the density integrated in ln I, panel by panel from far below the
+    least node (where it is I E[1/tau] = I nu / (nu - 1)), with no cancellation however small u
+    is. Both by bisection in ln Q to float64 rounding.
+
+    Raises:
+        ParameterError: ``nu`` outside ``SINGLE_DRAW_NU``.
+    """
+    low_nu, high_nu = SINGLE_DRAW_NU
+    if not low_nu < nu <= high_nu:
+        raise ParameterError(f"nu = {nu!r}: the one-look K quantile table is for {low_nu} < nu <= {high_nu}")
+    s = _logit_nodes(nodes)
+    lower = s <= 0
+    log_q = np.empty_like(s)
+    target = special.log_expit(-s[~lower])
+    below, above = np.full(target.shape, -8.0), np.full(target.shape, 8.0)
+    for _ in range(60):
+        mid = 0.5 * (below + above)
+        short = k_one_look_log_survival(np.exp(mid), nu) > target
+        below, above = np.where(short, mid, below), np.where(short, above, mid)
+    log_q[~lower] = 0.5 * (below + above)
+    width = 1.0 / 16.0  # in ln I; the least node is near ln u = -36.7
+    edges = -_LOGIT_LIMIT - 45.0 + width * np.arange(int((_LOGIT_LIMIT + 48.0) / width) + 1)
+    cdf = math.exp(edges[0]) * nu / (nu - 1.0) + np.concatenate(
+        ([0.0], np.cumsum(_density_integral(edges[:-1], edges[1:], nu)))
+    )
+    target = special.log_expit(s[lower])
+    panel = np.clip(np.searchsorted(np.log(cdf), target) - 1, 0, edges.size - 2)
+    start = edges[panel]
+    below, above = start, edges[panel + 1]
+    for _ in range(50):
+        mid = 0.5 * (below + above)
+        short = np.log(cdf[panel] + _density_integral(start, mid, nu)) < target
+        below, above = np.where(short, mid, below), np.where(short, above, mid)
+    log_q[lower] = 0.5 * (below + above)
+    return _hermite_table(s, log_q, log_q + k_one_look_log_density(np.exp(log_q), nu))
 
 
 def _one_minus(uniform: Tensor) -> Tensor:
@@ -148,17 +251,31 @@ def sample_unit_gamma(
     return gamma_quantile_table(float(concentration)).quantile(uniform)
 
 
-def _per_scene(
-    intensity: Tensor, generators: Sequence[torch.Generator], concentrations: Sequence[float]
+def sample_unit_k_one_look(
+    shape: tuple[int, ...], nu: float, generator: torch.Generator, device: torch.device | str
 ) -> Tensor:
+    """Unit-mean K intensity of one look and texture ``nu`` (N1 with L = 1), float64, in one inversion:
+    one uniform per sample through ``k_quantile_table``, where texture times speckle takes two."""
+    uniform = torch.rand(shape, dtype=torch.float64, device=device, generator=generator)
+    return k_quantile_table(float(nu)).quantile(uniform)
+
+
+Draw = Callable[[tuple[int, ...], torch.Generator, torch.device], Tensor]
+"""Unit-mean noise factors of one scene: (shape, generator, device) -> float64 samples."""
+
+
+def _gamma_product(concentrations: Sequence[float]) -> Draw:
+    def draw(shape: tuple[int, ...], generator: torch.Generator, device: torch.device) -> Tensor:
+        draws = [sample_unit_gamma(shape, c, generator, device) for c in concentrations]
+        return functools.reduce(torch.Tensor.mul_, draws)
+
+    return draw
+
+
+def _per_scene(intensity: Tensor, generators: Sequence[torch.Generator], draw: Draw) -> Tensor:
     if len(generators) != intensity.shape[0]:
         raise ValueError(f"{len(generators)} generators for a batch of {intensity.shape[0]} scenes")
-    factors = []
-    for generator in generators:
-        draws = [
-            sample_unit_gamma(intensity.shape[1:], c, generator, intensity.device) for c in concentrations
-        ]
-        factors.append(functools.reduce(torch.Tensor.mul_, draws))
+    factors = [draw(intensity.shape[1:], generator, intensity.device) for generator in generators]
     joined = factors[0][None] if len(factors) == 1 else torch.stack(factors)
     return intensity * joined.to(intensity.dtype)
 
@@ -175,7 +292,7 @@ def thermal_noise(
         looks: independent looks per pixel (those of the speckle).
         generators: one per scene, its own stream (``wakeml.seeds.THERMAL_NOISE_STREAM``).
     """
-    return _per_scene(mean.expand(shape), generators, (looks,))
+    return _per_scene(mean.expand(shape), generators, _gamma_product((looks,)))
 
 
 @dataclass(frozen=True)
@@ -207,8 +324,25 @@ class KSpeckle:
             k_noise_cv2(self.looks, self.nu), speckle_mean + texture_mean, speckle_var + texture_var
         )
 
+    @property
+    def single_draw(self) -> bool:
+        """Whether a sample is one inversion of the K quantile function (one look, nu in
+        ``SINGLE_DRAW_NU``) rather than texture and speckle drawn apart: the same distribution
+        for a third less of the stage's time."""
+        low, high = SINGLE_DRAW_NU
+        return self.looks == 1.0 and low < self.nu <= high
+
     def __call__(self, intensity: Tensor, generators: Sequence[torch.Generator]) -> Tensor:
-        return _per_scene(intensity, generators, (self.nu, self.looks))
+        if self.single_draw:
+            nu = self.nu
+
+            def one_inversion(
+                shape: tuple[int, ...], generator: torch.Generator, device: torch.device
+            ) -> Tensor:
+                return sample_unit_k_one_look(shape, nu, generator, device)
+
+            return _per_scene(intensity, generators, one_inversion)
+        return _per_scene(intensity, generators, _gamma_product((self.nu, self.looks)))
 
 
 @dataclass(frozen=True)
@@ -229,4 +363,4 @@ class GammaSpeckle:
         return NoiseStatistics(1.0 / self.looks, *log_speckle_moments(self.looks))
 
     def __call__(self, intensity: Tensor, generators: Sequence[torch.Generator]) -> Tensor:
-        return _per_scene(intensity, generators, (self.looks,))
+        return _per_scene(intensity, generators, _gamma_product((self.looks,)))
