@@ -70,7 +70,8 @@ class QuantileTable:
     Attributes:
         start: s at the first node.
         step: spacing of the nodes in s.
-        coefficients: (4, nodes - 1) float64, c0 + c1 r + c2 r^2 + c3 r^3 on each interval, r in [0, 1).
+        coefficients: (nodes - 1, 4) float64, a row (c0, c1, c2, c3) per interval:
+            c0 + c1 r + c2 r^2 + c3 r^3, r in [0, 1). A row each, so a sample's four are one gather.
     """
 
     start: float
@@ -79,7 +80,7 @@ class QuantileTable:
 
     def quantile(self, uniform: Tensor) -> Tensor:
         """Q(u) for float64 ``uniform`` in [0, 1) (consumed: its storage is reused)."""
-        intervals = self.coefficients.shape[1]
+        intervals = self.coefficients.shape[0]
         # s = ln(u / (1 - u)): one vectorised log instead of two (1 - u is exact, see ``_one_minus``).
         position = (
             uniform.div_(torch.rsub(uniform, 1.0))
@@ -90,17 +91,9 @@ class QuantileTable:
         )
         index = position.long()
         r = position.sub_(index)
-        c0, c1, c2, c3 = self.coefficients.to(uniform.device)
-        log_q = (
-            c3.take(index)
-            .mul_(r)
-            .add_(c2.take(index))
-            .mul_(r)
-            .add_(c1.take(index))
-            .mul_(r)
-            .add_(c0.take(index))
-        )
-        return log_q.exp_()
+        c0, c1, c2, c3 = self.coefficients.to(uniform.device).index_select(0, index.reshape(-1)).T
+        log_q = c3.mul(r.reshape(-1)).add_(c2).mul_(r.reshape(-1)).add_(c1).mul_(r.reshape(-1)).add_(c0)
+        return log_q.exp_().reshape(index.shape)
 
 
 def _logit_nodes(nodes: int) -> np.ndarray:
@@ -114,7 +107,7 @@ def _hermite_table(s: np.ndarray, log_q: np.ndarray, log_q_density: np.ndarray) 
     step = float(s[1] - s[0])
     slope = np.exp(special.log_expit(s) + special.log_expit(-s) - log_q_density) * step
     f0, f1, d0, d1 = log_q[:-1], log_q[1:], slope[:-1], slope[1:]
-    coefficients = np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1))
+    coefficients = np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1), axis=1)
     return QuantileTable(float(s[0]), step, torch.from_numpy(coefficients))
 
 
