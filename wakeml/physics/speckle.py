@@ -307,6 +307,10 @@ class KSpeckle:
         object.__setattr__(self, "looks", 1.0 if self.looks is None else self.looks)
         check_range("looks", self.looks, 1.0, 1000.0)
         check_range("nu", self.nu, 0.1, 1e4)
+        if self.single_draw:
+            # Built here (a few tenths of a second, once per nu and process), not by the first
+            # scene, which a batch may run in several threads at once.
+            k_quantile_table(float(self.nu))
 
     @property
     def statistics(self) -> NoiseStatistics:
