@@ -92,7 +92,8 @@ class QuantileTable:
         index = position.long()
         r = position.sub_(index)
         c0, c1, c2, c3 = self.coefficients.to(uniform.device).index_select(0, index.reshape(-1)).T
-        log_q = c3.mul(r.reshape(-1)).add_(c2).mul_(r.reshape(-1)).add_(c1).mul_(r.reshape(-1)).add_(c0)
+        r = r.reshape(-1)
+        log_q = c3.mul(r).add_(c2).mul_(r).add_(c1).mul_(r).add_(c0)
         return log_q.exp_().reshape(index.shape)
 
 
@@ -139,7 +140,8 @@ _GAUSS_LEGENDRE = np.polynomial.legendre.leggauss(8)
 def log_bessel_k(order: float, z: np.ndarray) -> np.ndarray:
     """ln K_a(z) of the modified Bessel function of the second kind, z > 0, also where K_a(z)
     overflows float64: there z is so small that K_a(z) = Gamma(|a|) (z / 2)^-|a| / 2 to float
-    rounding (the next term is (z / 2)^2 / (|a| - 1) of it, below 1e-18 for |a| <= 30)."""
+    rounding (Abramowitz & Stegun 1964, 9.6.9; the next term is (z / 2)^2 / (|a| - 1) of it,
+    below 1e-18 for |a| <= 30)."""
     a = abs(order)
     with np.errstate(over="ignore"):
         scaled = special.kve(a, z)
