@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
+from wakeml.cli import main
+
 BROWSER = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
 SCREENSHOTS = Path(
     os.environ.get("WAKEML_UI_SCREENSHOTS", Path(__file__).resolve().parents[1] / ".ci-artifacts")
@@ -91,20 +93,10 @@ def _compare_address(url: str, experiment: str, runs: list[str], metric: str) ->
 
 @pytest.mark.slow
 @pytest.mark.skipif(BROWSER is None, reason="no Chromium: .ci/run installs Debian's chromium package")
-def test_the_mlflow_ui_opens_on_the_fit_runs_and_compares_them(tmp_path):
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    for name in ("run_a", "run_b"):
-        command = [
-            sys.executable,
-            "-m",
-            "wakeml",
-            "fit",
-            *FIT,
-            f"name={name}",
-            f"seed={len(name) + ord(name[-1])}",
-        ]
-        fit = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
-        assert fit.returncode == 0, fit.stderr[-3000:]
+def test_the_mlflow_ui_opens_on_the_fit_runs_and_compares_them(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("run_a", "run_b"):  # through the CLI's entry point, in this process
+        assert main(["fit", *FIT, f"name={name}", f"seed={len(name) + ord(name[-1])}"]) == 0
     store = f"sqlite:///{tmp_path.resolve() / 'mlflow.db'}"
     client = MlflowClient(tracking_uri=store)
     experiment = client.get_experiment_by_name("wakeml")
@@ -116,8 +108,10 @@ def test_the_mlflow_ui_opens_on_the_fit_runs_and_compares_them(tmp_path):
     port = _free_port()
     url = f"http://127.0.0.1:{port}"
     mlflow = Path(sys.executable).with_name("mlflow")
+    # One worker: the default four each import the server, which took 25 s to answer on two cores.
+    ui = [str(mlflow), "ui", "--backend-store-uri", store, "--host", "127.0.0.1", "--port", str(port)]
     server = subprocess.Popen(
-        [str(mlflow), "ui", "--backend-store-uri", store, "--host", "127.0.0.1", "--port", str(port)],
+        [*ui, "--workers", "1"],
         cwd=tmp_path,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,

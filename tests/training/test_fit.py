@@ -65,7 +65,7 @@ def test_smoke_fit_from_the_cli_is_tracked_in_the_sqlite_store(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_killed_fit_resumes_into_the_same_run(tmp_path):
+def test_a_killed_fit_resumes_into_the_same_run(tmp_path, monkeypatch):
     overrides = [
         "experiment=smoke",
         *QUICK,
@@ -84,8 +84,10 @@ def test_a_killed_fit_resumes_into_the_same_run(tmp_path):
     assert last.exists()
     run_id = (tmp_path / "outputs" / "smoke" / RUN_ID_FILE).read_text()
     before = max(m.step for m in _client(tmp_path).get_metric_history(run_id, "train/loss"))
-    result = _fit(tmp_path, *overrides, "trainer.max_steps=9", "ckpt_path=last")
-    assert result.returncode == 0, result.stderr[-3000:]
+    # The killed fit had a process of its own; the resume runs here, through the CLI's entry
+    # point (a process more would add its imports only).
+    monkeypatch.chdir(tmp_path)
+    assert main(["fit", *overrides, "trainer.max_steps=9", "ckpt_path=last"]) == 0
     client = _client(tmp_path)
     runs = client.search_runs([client.get_experiment_by_name("wakeml").experiment_id])
     assert [r.info.run_id for r in runs] == [run_id]  # the same run, no new one
@@ -96,7 +98,9 @@ def test_a_killed_fit_resumes_into_the_same_run(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
-def test_a_fit_stopped_by_a_signal_saves_a_checkpoint_ends_killed_and_continues(tmp_path, signum, status):
+def test_a_fit_stopped_by_a_signal_saves_a_checkpoint_ends_killed_and_continues(
+    tmp_path, monkeypatch, signum, status
+):
     overrides = [
         "experiment=smoke",
         *QUICK,
@@ -135,8 +139,8 @@ def test_a_fit_stopped_by_a_signal_saves_a_checkpoint_ends_killed_and_continues(
     run_id = (folder / RUN_ID_FILE).read_text()
     client = _client(tmp_path)
     assert client.get_run(run_id).info.status == "KILLED"
-    result = _fit(tmp_path, *overrides, f"trainer.max_steps={stopped_at + 2}", "ckpt_path=last")
-    assert result.returncode == 0, result.stderr[-3000:]
+    monkeypatch.chdir(tmp_path)  # the continuation here, as in the test above
+    assert main(["fit", *overrides, f"trainer.max_steps={stopped_at + 2}", "ckpt_path=last"]) == 0
     runs = client.search_runs([client.get_experiment_by_name("wakeml").experiment_id])
     assert [r.info.run_id for r in runs] == [run_id] and client.get_run(run_id).info.status == "FINISHED"
     steps = sorted({m.step for m in client.get_metric_history(run_id, "train/loss")})

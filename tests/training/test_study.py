@@ -31,14 +31,13 @@ TINY = [
 ]
 
 
-def _cli(cwd: Path, *args: str, wait: bool = True) -> subprocess.Popen | subprocess.CompletedProcess:
+def _start(cwd: Path, *args: str) -> subprocess.Popen:
+    """``python -m wakeml *args`` started in its own process, its output piped."""
     command = [sys.executable, "-m", "wakeml", *args]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    if not wait:
-        return subprocess.Popen(
-            command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-        )
-    return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, check=False)
+    return subprocess.Popen(
+        command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
 
 
 def _study(cwd: Path, name: str) -> optuna.Study:
@@ -51,15 +50,15 @@ def _children(client: MlflowClient, parent: str) -> list:
 
 
 @pytest.mark.slow
-def test_fit_tune_resume_to_three_trials_then_evaluate(tmp_path):
-    fit = _cli(tmp_path, "fit", *TINY, "test=false")
-    assert fit.returncode == 0, fit.stderr[-3000:]
-    first = _cli(tmp_path, "tune", *TINY, "tune.n_trials=2")
-    assert first.returncode == 0, first.stderr[-3000:]
+def test_fit_tune_resume_to_three_trials_then_evaluate(tmp_path, monkeypatch):
+    # In this process, through the CLI's own entry point: a new process would add only its
+    # imports (some 14 s each); the study is resumed from its database either way.
+    monkeypatch.chdir(tmp_path)
+    assert main(["fit", *TINY, "test=false"]) == 0
+    assert main(["tune", *TINY, "tune.n_trials=2"]) == 0
     study = _study(tmp_path, "smoke_tune")
     assert len(study.trials) == 2
-    again = _cli(tmp_path, "tune", *TINY, "tune.n_trials=3")
-    assert again.returncode == 0, again.stderr[-3000:]
+    assert main(["tune", *TINY, "tune.n_trials=3"]) == 0
     study = _study(tmp_path, "smoke_tune")
     assert [t.number for t in study.trials] == [0, 1, 2]  # exactly one more
     assert all(t.state.is_finished() and t.state.name != "FAIL" for t in study.trials)
@@ -85,22 +84,15 @@ def test_fit_tune_resume_to_three_trials_then_evaluate(tmp_path):
     assert not (tmp_path / "outputs" / "smoke_tune" / "trial_000" / "checkpoints").exists()
 
     run_id = (tmp_path / "outputs" / "smoke" / RUN_ID_FILE).read_text()
-    evaluate = _cli(
-        tmp_path,
-        "evaluate",
-        *QUICK,
-        "data.batch_size=4",
-        f"evaluate.networks.denoised={run_id}",
-        "evaluate.limit_batches=1",
-    )
-    assert evaluate.returncode == 0, evaluate.stderr[-3000:]
+    evaluate = ["evaluate", *QUICK, "data.batch_size=4", f"evaluate.networks.denoised={run_id}"]
+    assert main([*evaluate, "evaluate.limit_batches=1"]) == 0
     assert "| I_d-Net |" in (tmp_path / "evaluation" / "table3.md").read_text()
 
 
 @pytest.mark.slow
 def test_two_processes_share_one_study_without_duplicates(tmp_path):
     shared = [*TINY, "tune.n_trials=4", "tune.study_name=shared", "tune.sampler=tpe"]
-    workers = [_cli(tmp_path, "tune", *shared, f"tune.worker={w}", wait=False) for w in (0, 1)]
+    workers = [_start(tmp_path, "tune", *shared, f"tune.worker={w}") for w in (0, 1)]
     for worker in workers:
         output, _ = worker.communicate(timeout=600)
         assert worker.returncode == 0, output[-3000:]
