@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -10,6 +11,8 @@ import optuna
 import pytest
 import yaml
 from mlflow.tracking import MlflowClient
+from optuna.storages import RetryHeartbeatStaleTrialCallback
+from optuna.trial import TrialState
 
 from wakeml.cli import main
 from wakeml.config import compose_config, to_container
@@ -17,7 +20,14 @@ from wakeml.errors import ParameterError
 from wakeml.training.fit import prepare
 from wakeml.training.study import fit_overrides
 from wakeml.training.tracking import RUN_ID_FILE
-from wakeml.training.tuning import StepPruning, TuneConfig, is_surplus, make_sampler, search_space
+from wakeml.training.tuning import (
+    StepPruning,
+    TuneConfig,
+    is_surplus,
+    make_sampler,
+    open_study,
+    search_space,
+)
 
 QUICK = ["sim.scene_size_m=480", "sim.grid_size=160", "sim.output_size=113"]
 TINY = [
@@ -195,3 +205,17 @@ def test_best_params_must_name_fit_keys(tmp_path):
         prepare([f"best_params={path}"])
     with pytest.raises(ParameterError, match="no such file"):
         prepare([f"best_params={tmp_path / 'none.yaml'}"])
+
+
+def test_a_killed_processs_trial_goes_back_in_the_queue_with_its_values(tmp_path):
+    url = f"sqlite:///{tmp_path / 'optuna.db'}"
+    study = open_study("s", url, optuna.samplers.RandomSampler(seed=0), optuna.pruners.NopPruner(), 1)
+    trial = study.ask()
+    value = trial.suggest_float("learning_rate", 1e-5, 0.5, log=True)
+    study._storage.record_heartbeat(trial._trial_id)  # then its process dies: no more beats
+    time.sleep(3.5)  # past the grace period of two heartbeats, counted in whole seconds
+    optuna.storages.fail_stale_trials(study)
+    first, retry = study.get_trials(deepcopy=False)
+    assert first.state == TrialState.FAIL and retry.state == TrialState.WAITING
+    assert retry.params == {"learning_rate": value}
+    assert RetryHeartbeatStaleTrialCallback.retried_trial_number(retry) == first.number

@@ -18,7 +18,7 @@ from typing import Any
 import lightning as L
 import numpy as np
 import optuna
-from optuna.storages import RDBStorage, RetryFailedTrialCallback
+from optuna.storages import RDBStorage, RetryHeartbeatStaleTrialCallback
 from optuna.trial import TrialState
 
 from wakeml.errors import ParameterError, check_choice, check_range
@@ -208,7 +208,7 @@ def open_study(
         url,
         heartbeat_interval=heartbeat_s,
         grace_period=2 * heartbeat_s,
-        failed_trial_callback=RetryFailedTrialCallback(max_retry=2),
+        heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=2),
     )
     return optuna.create_study(
         storage=storage,
