@@ -68,7 +68,7 @@ def test_the_seed_s_alexnet_has_matlab_s_layer_list_and_parameter_count():
     count = sum(p.numel() for p in model.parameters())
     assert count == 60_965_224 - 2 * 11 * 11 * 96 - 990 * 4097 == 56_885_962
     assert all(
-        float(layer.bias.abs().max()) == 0.0
+        float(layer.bias.detach().abs().max()) == 0.0
         for layer in model.modules()
         if hasattr(layer, "bias") and isinstance(layer.bias, torch.Tensor)
     )
