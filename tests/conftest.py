@@ -10,12 +10,16 @@ MAX_WORKERS = 4
 fit of about 2 GB."""
 
 
-def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
-    """``-n auto``: one worker per logical CPU, at most ``MAX_WORKERS``.
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int | None:
+    """``-n auto``: one worker per logical CPU, at most ``MAX_WORKERS``; xdist's own
+    ``PYTEST_XDIST_AUTO_NUM_WORKERS``, where set, has the last word (None defers to it).
 
     Half the suite's time is spent in Python (imports, dispatch, subprocesses starting), which
     one core runs at a time: on two cores, two workers took the suite from 19 to 12 minutes.
     """
+    if os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS"):
+        return None
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     return max(1, min(MAX_WORKERS, usable or 1))
 
@@ -24,10 +28,27 @@ SMALL_SIM = {"scene_size_m": 240.0, "grid_size": 96, "output_size": 57}
 """A 240 m scene on a 2.5 m grid: same physics as the defaults, ~20x cheaper."""
 
 
+PROCESS_ENVIRONMENT = ("MLFLOW_TRACKING_URI", "PL_GLOBAL_SEED", "PL_SEED_WORKERS")
+"""What a fit run in the test's process writes into ``os.environ`` (MLflow's ``set_tracking_uri``,
+Lightning's ``seed_everything``), which the worker's later tests and their subprocesses would
+otherwise inherit: a tracking URI of a deleted temporary database among them."""
+
+
 @pytest.fixture(autouse=True)
 def _deterministic_torch():
     torch.manual_seed(0)
     yield
+
+
+@pytest.fixture(autouse=True)
+def _process_environment_restored():
+    saved = {name: os.environ.get(name) for name in PROCESS_ENVIRONMENT}
+    yield
+    for name, value in saved.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
 
 
 @pytest.fixture

@@ -207,7 +207,8 @@ def test_best_params_must_name_fit_keys(tmp_path):
         prepare([f"best_params={tmp_path / 'none.yaml'}"])
 
 
-def test_a_killed_processs_trial_goes_back_in_the_queue_with_its_values(tmp_path):
+@pytest.mark.filterwarnings("error::FutureWarning")  # as Optuna's deprecated callback keyword warns
+def test_the_trial_of_a_killed_process_goes_back_in_the_queue_with_its_values(tmp_path):
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
     study = open_study("s", url, optuna.samplers.RandomSampler(seed=0), optuna.pruners.NopPruner(), 1)
     trial = study.ask()
