@@ -219,6 +219,29 @@ def test_each_ship_and_speed_is_solved_once_at_heading_zero():
     assert solves == [0.0, 0.0]
 
 
+def test_a_heading_seen_with_another_ship_reuses_its_sampling_matrix_bit_for_bit():
+    rotated = RotatedWakeSolver(IntegralWakeSolver(), heading_cache_size=2)
+    built = []
+    sampling_matrix = rotated.sampling_matrix
+    rotated.sampling_matrix = lambda *args: built.append(args[0]) or sampling_matrix(*args)
+    rotated.solve(SMALL_HULL, 6.0, 75.0, SMALL_GRID, MU)
+    other = Hull(30.0, 6.0, 2.0)
+    kept = rotated.solve(other, 5.0, 75.0, SMALL_GRID, MU)
+    assert built == [75.0]  # the second ship's read was the first's matrix
+    fresh = RotatedWakeSolver(IntegralWakeSolver()).solve(other, 5.0, 75.0, SMALL_GRID, MU)
+    for name in WAKE_FIELDS:
+        assert torch.equal(kept[name], fresh[name]), name
+    for heading in (10.0, 20.0, 75.0):  # two kept: 75 deg went first and is built again
+        rotated.solve(other, 5.0, heading, SMALL_GRID, MU)
+    assert built == [75.0, 10.0, 20.0, 75.0]
+
+
+def test_the_heading_cache_size_is_checked_and_reaches_the_solver():
+    assert solver_of("fft", WakeConfig(heading_cache_size=3))._sampling.capacity == 3
+    with pytest.raises(ParameterError, match=r"sim\.wake\.heading_cache_size"):
+        WakeConfig(heading_cache_size=-1)
+
+
 class _Counting:
     def __init__(self, base, calls):
         self.base, self.calls = base, calls

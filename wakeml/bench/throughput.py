@@ -39,9 +39,10 @@ def train_rate(
 
 
 def steady_stream(stream: SceneStream, batches: int) -> None:
-    """Draw the stream's first ``batches`` batches, then forget each heading's wake: the heading-0
-    solves of a rotated wake solver stay, as in a long grid-mode run, where the grid's 60
-    (ship, speed) pairs are solved once and every heading after is a rotation."""
+    """Draw the stream's first ``batches`` batches, then forget each heading's wake: a rotated
+    wake solver's heading-0 solves and per-heading sampling matrices stay, as in a long grid-mode
+    run, where the grid's 60 (ship, speed) pairs and 16 headings have been seen and every wake
+    after is a rotation."""
     for b in range(batches):
         stream.batch(b)
     simulator = get_simulator(stream.sim, stream.device)
@@ -145,7 +146,7 @@ def pipelines(
 
     Args:
         steady: start the streams as a long grid-mode run stands: its (few) heading-0 wakes
-            solved, each heading still turned anew (``steady_stream``). False for a continuous
+            solved, each wake still turned anew (``steady_stream``). False for a continuous
             stream, whose every wake is new in a long run too.
     """
     # Held batches from far along the stream: the streamed steps then meet no wake those cached.

@@ -75,6 +75,9 @@ class WakeConfig:
             off for ``integral`` (whose exactness the interpolation would spoil).
         ship_frame_cache_size: how many heading-0 wakes to keep (the seed's grid has 60
             ships x speeds; each takes 9 fields of the rotated grid, 25 MB at ``standard``).
+        heading_cache_size: how many headings' bicubic sampling matrices a rotated solver
+            keeps; they do not depend on the ship (the seed's grid has 16 headings; each takes
+            17 MB at ``fast``, 43 MB at ``standard``).
         breaking: cap the wake's waves at ``breaking_steepness`` (``wakeml.physics.breaking``);
             off in the seed's experiments.
         breaking_steepness: the limiting ak; 0.44 is the Stokes wave of greatest height
@@ -98,6 +101,7 @@ class WakeConfig:
     cache_size: int = 32
     rotate: bool | None = None
     ship_frame_cache_size: int = 64
+    heading_cache_size: int = 16
     breaking: bool = False
     breaking_steepness: float = 0.44
     echo_rcs_dbsm: float | None = None
@@ -116,6 +120,7 @@ class WakeConfig:
         if self.rotate is not None:
             flag("sim.wake.rotate", self.rotate)
         check_range("sim.wake.ship_frame_cache_size", self.ship_frame_cache_size, 0, 100_000)
+        check_range("sim.wake.heading_cache_size", self.heading_cache_size, 0, 100_000)
         if self.solver is not None:
             check_choice("sim.wake.solver", self.solver, ["fft", "integral"])
         check_choice("sim.wake.hull_form", self.hull_form, ["wigley", "wall_sided"])

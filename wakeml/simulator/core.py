@@ -389,7 +389,7 @@ class SarSimulator:
 
     def forget_wakes(self) -> None:
         """Drop the cached wakes of each (ship, speed, heading); a rotated solver keeps its own
-        heading-0 solves. What a long grid-mode stream has cached, from a short one's caches:
+        heading-0 solves and per-heading sampling matrices. What a long grid-mode stream has cached, from a short one's caches:
         the benchmark's streams start from there."""
         self._wakes.clear()
 

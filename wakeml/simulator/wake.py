@@ -382,16 +382,21 @@ class RotatedWakeSolver:
 
     A new heading costs that read instead of a solve; the price is the
     interpolation's error on the shortest waves the grid carries (``sim.wake.rotate``;
-    measured in ``python -m wakeml bench``'s wake table).
+    measured in ``python -m wakeml bench``'s wake table). The read's sampling matrix depends
+    on the heading and the grid alone, not on the ship, so it is kept per heading: a
+    (ship, speed) at a heading another ship has had costs the sparse product only, about 0.4
+    of a read built anew (the seed's grid has 16 headings).
 
     Args:
         base: the solver of the heading-0 wakes.
         cache_size: heading-0 wakes kept, one per (hull, speed, grid).
+        heading_cache_size: sampling matrices kept, one per (heading, grid).
     """
 
-    def __init__(self, base: WakeSolver, cache_size: int = 64):
+    def __init__(self, base: WakeSolver, cache_size: int = 64, heading_cache_size: int = 16):
         self.base = base
         self._ship_frame: LruCache[Tensor] = LruCache(cache_size)
+        self._sampling: LruCache[Tensor] = LruCache(heading_cache_size)
 
     @staticmethod
     def ship_grid(grid: WakeGrid) -> WakeGrid:
@@ -429,6 +434,20 @@ class RotatedWakeSolver:
         if fields != WAKE_FIELDS:
             raise ValueError("a rotated wake gives the WAKE_FIELDS only")
         stacked = self.heading_zero(hull, speed, grid, relaxation_rate)
+        sampling = self._sampling.get(
+            (heading_deg, grid, stacked.dtype), lambda: self.sampling_matrix(heading_deg, grid, stacked.dtype)
+        )
+        read = torch.sparse.mm(sampling, stacked)  # (points, 9)
+        heading = math.radians(heading_deg)
+        c, s = math.cos(heading), math.sin(heading)
+        # (6, 9) (9, points): the scene-frame fields, each one contiguous.
+        combination = scene_frame_combination(c, s, stacked)
+        fields = torch.mm(combination, read.T).reshape(len(WAKE_FIELDS), grid.rows, grid.size)
+        return dict(zip(WAKE_FIELDS, fields, strict=True))
+
+    def sampling_matrix(self, heading_deg: float, grid: WakeGrid, dtype: torch.dtype) -> Tensor:
+        """(points, N N) sparse CSR: row p reads the heading-0 fields on ``ship_grid(grid)`` at
+        cell p of ``grid`` turned to ``heading_deg`` (``wakeml.physics.bicubic``)."""
         size = self.ship_grid(grid).size
         heading = math.radians(heading_deg)
         c, s = math.cos(heading), math.sin(heading)
@@ -440,11 +459,7 @@ class RotatedWakeSolver:
         # Positions in float64 whatever the working precision: float32 ones, ~1e-5 cells off,
         # shift the short waves enough that velocity bunching turns it into a 5e-3 difference
         # between the float32 and float64 images (seen at 50 deg and R/V = 110 s).
-        sampling = bicubic_sampling_matrix(rows, cols, (size, size), stacked.dtype)
-        read = torch.sparse.mm(sampling, stacked)  # (points, 9)
-        # (6, 9) (9, points): the scene-frame fields, each one contiguous.
-        fields = torch.mm(scene_frame_combination(c, s, stacked), read.T).reshape(len(WAKE_FIELDS), *dx.shape)
-        return dict(zip(WAKE_FIELDS, fields, strict=True))
+        return bicubic_sampling_matrix(rows, cols, (size, size), dtype)
 
 
 def scene_frame_combination(c: float, s: float, like: Tensor) -> Tensor:
@@ -492,4 +507,6 @@ def solver_of(name: str, settings: WakeConfig) -> WakeSolver:
             oversampling=settings.integral_oversampling, damping=settings.integral_damping
         )
     rotate = settings.rotate if settings.rotate is not None else name == "fft"
-    return RotatedWakeSolver(base, settings.ship_frame_cache_size) if rotate else base
+    if not rotate:
+        return base
+    return RotatedWakeSolver(base, settings.ship_frame_cache_size, settings.heading_cache_size)
