@@ -59,6 +59,22 @@ def test_the_compiled_median_is_the_eager_one_exactly():
     assert torch.equal(simulator._denoise(noisy, statistics), simulator.denoiser(noisy, statistics))
 
 
+@pytest.mark.slow
+def test_the_facet_table_read_is_traced_around_its_eager_grid_sample(monkeypatch):
+    # Dynamo skips a whole function it cannot trace (a strided out=, say) and runs it eagerly,
+    # silently: here two graphs, the read coordinates and what follows the table read.
+    simulator = SarSimulator(SMALL_SIM)
+    backscatter = simulator._backscatter
+    assert backscatter.facet_table, "the default preset reads its facets from a table"
+    calls = []
+    read = backscatter._table_reads
+    monkeypatch.setattr(backscatter, "_table_reads", lambda *args: calls.append(args) or read(*args))
+    simulator.simulate(SCENES)
+    explanation = torch._dynamo.explain(backscatter._table_pixels)(*calls[0])
+    assert explanation.graph_count == 2
+    assert explanation.graph_break_count == 1  # the call of grid_sample, kept eager
+
+
 def test_off_returns_the_function_itself():
     def fn(x):
         return x

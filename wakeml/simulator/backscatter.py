@@ -226,13 +226,22 @@ class Backscatter:
     ) -> Tensor:
         """sigma0 with the facets' returns read from their table (``_facet_tables``), per pixel
         (fused by ``sim.compile``); the damping, the zones and the modulation as in ``_facet_pixels``."""
-        # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes.
-        # One pass per axis, s (2 / span) + (-1 - low (2 / span)), written straight into the
-        # interleaved (x, y) pairs: a third of the time of three passes and a stack.
-        where = slope_x.new_empty((*slope_x.shape, 2))
-        for axis, (slope, low, span) in enumerate(((slope_y, low_y, span_y), (slope_x, low_x, span_x))):
-            scale = 2.0 / span
-            torch.addcmul(-1.0 - low * scale, slope, scale, out=where[..., axis])
+        # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes:
+        # s (2 / span) + (-1 - low (2 / span)) per axis.
+        axes = ((slope_y, low_y, span_y), (slope_x, low_x, span_x))
+        if torch.compiler.is_compiling():
+            # Inductor writes the interleaved pairs in one fused pass; Dynamo cannot trace the
+            # strided out= below, and would run this whole function eagerly.
+            where = torch.stack(
+                [torch.addcmul(-1.0 - low * (2.0 / span), s, 2.0 / span) for s, low, span in axes], -1
+            )
+        else:
+            # One pass per axis straight into the interleaved pairs: a third of the time of
+            # three passes and a stack.
+            where = slope_x.new_empty((*slope_x.shape, 2))
+            for axis, (slope, low, span) in enumerate(axes):
+                scale = 2.0 / span
+                torch.addcmul(-1.0 - low * scale, slope, scale, out=where[..., axis])
         parts = tuple(_read_table(log_table, where).exp().unbind(1))
         return _mixed(parts, zones, bragg_damping, hydrodynamic)
 
