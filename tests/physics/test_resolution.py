@@ -38,6 +38,19 @@ def test_a_sinusoid_is_attenuated_by_the_response_and_sampled_exactly():
     assert torch.allclose(out[0], expected, atol=1e-10)
 
 
+@pytest.mark.parametrize(("n", "size"), [(320, 294), (96, 57), (64, 64), (65, 33)])
+def test_the_band_is_the_spectrums_rows_of_the_output_frequencies_weighed_by_the_response(n, size):
+    field = torch.rand(2, n, n, dtype=torch.float64, generator=torch.Generator().manual_seed(n))
+    spectrum = torch.fft.rfft2(field)
+    rows = (torch.fft.fftfreq(size) * size).round().long()  # the output's frequencies, in cycles
+    cols = torch.arange(size // 2 + 1)
+    k_rows, k_cols = (2 * math.pi * index.double() / (n * SPACING) for index in (rows, cols))
+    response = gaussian_response_transfer(k_rows, 3.3)[:, None] * gaussian_response_transfer(k_cols, 5.0)
+    band = spectrum[:, rows.remainder(n)][:, :, cols] * (response * (size / n) ** 2)
+    expected = torch.fft.irfft2(band, s=(size, size))
+    assert torch.equal(resolve_and_resample(field, SPACING, 3.3, 5.0, size), expected)
+
+
 def test_output_larger_than_grid_is_refused():
     with pytest.raises(ValueError, match="exceeds"):
         resolve_and_resample(torch.zeros(1, 32, 32), 1.0, 3.3, 3.3, 64)

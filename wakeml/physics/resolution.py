@@ -86,16 +86,40 @@ def resolve_and_resample(
     n = intensity.shape[-1]
     if out_size > n:
         raise ValueError(f"output size {out_size} exceeds the internal grid {n}")
-    extent = n * spacing
     spectrum = torch.fft.rfft2(intensity)
-    rows = (torch.fft.fftfreq(out_size, device=intensity.device) * out_size).round().to(torch.int64)
-    cols = torch.arange(out_size // 2 + 1, device=intensity.device)
-    cropped = spectrum.index_select(-2, rows.remainder(n)).index_select(-1, cols)
-    kx = 2.0 * math.pi * rows.to(intensity.dtype) / extent
-    ky = 2.0 * math.pi * cols.to(intensity.dtype) / extent
+    weights = _band_weights(
+        n, out_size, spacing, resolution_az, resolution_rg, intensity.dtype, str(intensity.device)
+    )
+    # The output's band is the spectrum's first rows and its last ones (fftfreq order): each
+    # block is weighed straight into place, one pass where a gather per axis and a product were three.
+    positive = (out_size + 1) // 2
+    negative = out_size - positive
+    cropped = spectrum.new_empty((*spectrum.shape[:-2], out_size, weights.shape[-1]))
+    columns = slice(0, weights.shape[-1])
+    torch.mul(spectrum[..., :positive, columns], weights[:positive], out=cropped[..., :positive, :])
+    torch.mul(spectrum[..., n - negative :, columns], weights[positive:], out=cropped[..., positive:, :])
+    return torch.fft.irfft2(cropped, s=(out_size, out_size))
+
+
+@functools.cache
+def _band_weights(
+    n: int,
+    out_size: int,
+    spacing: float,
+    resolution_az: float,
+    resolution_rg: float,
+    dtype: torch.dtype,
+    device: str,
+) -> Tensor:
+    """(out_size, out_size // 2 + 1): the Gaussian response on the output grid's band, in
+    ``rfft2``'s order, times the (out_size / n)^2 that keeps the mean through the resampling."""
+    extent = n * spacing
+    rows = (torch.fft.fftfreq(out_size, device=device) * out_size).round().to(torch.int64)
+    cols = torch.arange(out_size // 2 + 1, device=device)
+    kx = 2.0 * math.pi * rows.to(dtype) / extent
+    ky = 2.0 * math.pi * cols.to(dtype) / extent
     response = (
         gaussian_response_transfer(kx, resolution_az)[:, None]
         * gaussian_response_transfer(ky, resolution_rg)[None, :]
     )
-    scale = (out_size / n) ** 2
-    return torch.fft.irfft2(cropped * (response * scale), s=(out_size, out_size))
+    return response * (out_size / n) ** 2
