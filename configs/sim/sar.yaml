@@ -66,7 +66,7 @@ wake:
   cache_size: 32
   rotate: null              # solve once per ship and speed at heading 0, turn to each heading; null: fft only
   ship_frame_cache_size: 64
-  heading_cache_size: 16   # sampling matrices of the rotation kept, one per heading (any ship)
+  heading_cache_size: 16    # sampling matrices of the rotation kept, one per heading (any ship)
   breaking: false           # cap the wake's waves at breaking_steepness (off in the seed)
   breaking_steepness: 0.44  # ak; 0.44: the Stokes wave of greatest height
   echo_rcs_dbsm: null       # the ship echo's RCS [dB m^2]; null: Skolnik's fit to displacement and frequency

@@ -38,7 +38,7 @@ def test_a_sinusoid_is_attenuated_by_the_response_and_sampled_exactly():
     assert torch.allclose(out[0], expected, atol=1e-10)
 
 
-@pytest.mark.parametrize(("n", "size"), [(320, 294), (96, 57), (64, 64), (65, 33)])
+@pytest.mark.parametrize(("n", "size"), [(320, 294), (96, 57), (64, 64), (65, 33), (65, 32), (64, 1)])
 def test_the_band_is_the_spectrums_rows_of_the_output_frequencies_weighed_by_the_response(n, size):
     field = torch.rand(2, n, n, dtype=torch.float64, generator=torch.Generator().manual_seed(n))
     spectrum = torch.fft.rfft2(field)

@@ -454,12 +454,13 @@ def test_breaking_zones_return_more_looking_upwind_than_downwind(small_sim):
     assert up_over_down(True) > up_over_down(False) * 1.01
 
 
-def test_forgetting_wakes_keeps_the_heading_zero_solves(monkeypatch):
+def test_forgetting_wakes_keeps_the_heading_zero_solves_and_sampling_matrices(monkeypatch):
     simulator = SarSimulator({**SMALL_SIM, "wake": {"solver": "fft", "rotate": True}})
     scene = Scene(ship="fishing_i", ship_speed=4.0, heading=30.0)
     first = simulator.wake(scene)["elevation"]
     simulator.forget_wakes()
-    # The heading is turned again from the kept heading-0 solve, not solved again.
+    # The heading is turned again from the kept heading-0 solve and matrix, neither built again.
     solver = simulator.wake_solver
     monkeypatch.setattr(type(solver.base), "solve", lambda *args, **kwargs: pytest.fail("solved again"))
+    monkeypatch.setattr(solver, "sampling_matrix", lambda *args: pytest.fail("matrix built again"))
     assert torch.equal(simulator.wake(scene)["elevation"], first)

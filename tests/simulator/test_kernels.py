@@ -2,6 +2,7 @@
 
 import pytest
 import torch
+from torch._dynamo.testing import CompileCounter
 
 from tests.conftest import SMALL_SIM
 from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, one batch
@@ -70,9 +71,9 @@ def test_the_facet_table_read_is_traced_around_its_eager_grid_sample(monkeypatch
     read = backscatter._table_reads
     monkeypatch.setattr(backscatter, "_table_reads", lambda *args: calls.append(args) or read(*args))
     simulator.simulate(SCENES)
-    explanation = torch._dynamo.explain(backscatter._table_pixels)(*calls[0])
-    assert explanation.graph_count == 2
-    assert explanation.graph_break_count == 1  # the call of grid_sample, kept eager
+    graphs = CompileCounter()  # counts the graphs Dynamo hands its backend, without a reset
+    torch.compile(backscatter._table_pixels, backend=graphs)(*calls[0])
+    assert graphs.frame_count == 2  # split by the call of grid_sample, kept eager
 
 
 def test_off_returns_the_function_itself():

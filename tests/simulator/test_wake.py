@@ -234,6 +234,10 @@ def test_a_heading_seen_with_another_ship_reuses_its_sampling_matrix_bit_for_bit
     for heading in (10.0, 20.0, 75.0):  # two kept: 75 deg went first and is built again
         rotated.solve(other, 5.0, heading, SMALL_GRID, MU)
     assert built == [75.0, 10.0, 20.0, 75.0]
+    # Another grid, or another precision, at a kept heading has a matrix of its own.
+    for grid in (WakeGrid(96, 2.5, torch.float64, "cpu", 4), WakeGrid(96, 2.5, torch.float32, "cpu", 8)):
+        rotated.solve(other, 5.0, 75.0, grid, MU)
+    assert built == [75.0, 10.0, 20.0, 75.0, 75.0, 75.0]
 
 
 def test_the_heading_cache_size_is_checked_and_reaches_the_solver():

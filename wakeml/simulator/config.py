@@ -77,7 +77,8 @@ class WakeConfig:
             ships x speeds; each takes 9 fields of the rotated grid, 25 MB at ``standard``).
         heading_cache_size: how many headings' bicubic sampling matrices a rotated solver
             keeps; they do not depend on the ship (the seed's grid has 16 headings; each takes
-            17 MB at ``fast``, 43 MB at ``standard``).
+            17 MB at ``fast``, 43 MB at ``standard``: 0.27 and 0.69 GB for 16, per simulator).
+            0 where headings never repeat (a continuous stream with ``rotate`` set on).
         breaking: cap the wake's waves at ``breaking_steepness`` (``wakeml.physics.breaking``);
             off in the seed's experiments.
         breaking_steepness: the limiting ak; 0.44 is the Stokes wave of greatest height

@@ -389,8 +389,8 @@ class SarSimulator:
 
     def forget_wakes(self) -> None:
         """Drop the cached wakes of each (ship, speed, heading); a rotated solver keeps its own
-        heading-0 solves and per-heading sampling matrices. What a long grid-mode stream has cached, from a short one's caches:
-        the benchmark's streams start from there."""
+        heading-0 solves and per-heading sampling matrices. What a long grid-mode stream has
+        cached, from a short one's caches: the benchmark's streams start from there."""
         self._wakes.clear()
 
     def wake(self, scene: Scene) -> dict[str, Tensor]:
