@@ -226,3 +226,13 @@ def test_the_least_uniform_gives_a_small_positive_k_intensity():
     least = float(table.quantile(torch.zeros(1, dtype=torch.float64)))
     # As u -> 0, F(I) = I E[1/tau] = I nu / (nu - 1), so Q(2^-53) = 2^-53 (nu - 1) / nu.
     assert least == pytest.approx(2.0**-53 * 0.9, rel=1e-6)
+
+
+def test_a_quantile_table_is_copied_to_another_device_once():
+    table = speckle.gamma_quantile_table(2.5)
+    assert table.coefficients_on(torch.device("cpu")) is table.coefficients
+    first = table.coefficients_on(torch.device("meta"))  # stands for a GPU: no data, same shape
+    assert first.device.type == "meta" and first.shape == table.coefficients.shape
+    assert table.coefficients_on(torch.device("meta")) is first
+    draws = table.quantile(torch.rand(3, 4, dtype=torch.float64, device="meta"))
+    assert draws.shape == (3, 4) and draws.device.type == "meta"

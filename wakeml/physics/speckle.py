@@ -8,7 +8,7 @@ classes are the built-in ``sim.speckle`` components (``wakeml.plugins.contracts.
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -79,6 +79,17 @@ class QuantileTable:
     start: float
     step: float
     coefficients: Tensor
+    _on_device: dict[str, Tensor] = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def coefficients_on(self, device: torch.device) -> Tensor:
+        """``coefficients`` on ``device``, copied there once: a scene's draw on a GPU would
+        otherwise copy the 128 kB table there at every call."""
+        if device.type == "cpu":
+            return self.coefficients
+        key = str(device)
+        if key not in self._on_device:
+            self._on_device[key] = self.coefficients.to(device)
+        return self._on_device[key]
 
     def quantile(self, uniform: Tensor) -> Tensor:
         """Q(u) for float64 ``uniform`` in [0, 1) (consumed: its storage is reused)."""
@@ -94,7 +105,7 @@ class QuantileTable:
         index = position.long()
         r = position.sub_(index)
         flat = index.reshape(-1)
-        c0, c1, c2, c3 = (row.index_select(0, flat) for row in self.coefficients.to(uniform.device))
+        c0, c1, c2, c3 = (row.index_select(0, flat) for row in self.coefficients_on(uniform.device))
         r = r.reshape(-1)
         log_q = c3.mul(r).add_(c2).mul_(r).add_(c1).mul_(r).add_(c0)
         return log_q.exp_().reshape(index.shape)
