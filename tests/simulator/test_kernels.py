@@ -2,7 +2,7 @@
 
 import pytest
 import torch
-from torch._dynamo.testing import CompileCounter
+from torch._dynamo.utils import counters
 
 from tests.conftest import SMALL_SIM
 from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, one batch
@@ -61,19 +61,21 @@ def test_the_compiled_median_is_the_eager_one_exactly():
 
 
 @pytest.mark.slow
-def test_the_facet_table_read_is_traced_around_its_eager_grid_sample(monkeypatch):
-    # Dynamo skips a whole function it cannot trace (a strided out=, say) and runs it eagerly,
-    # silently: here two graphs, the read coordinates and what follows the table read.
-    simulator = SarSimulator(SMALL_SIM)
-    backscatter = simulator._backscatter
-    assert backscatter.facet_table, "the default preset reads its facets from a table"
-    calls = []
-    read = backscatter._table_reads
-    monkeypatch.setattr(backscatter, "_table_reads", lambda *args: calls.append(args) or read(*args))
-    simulator.simulate(SCENES)
-    graphs = CompileCounter()  # counts the graphs Dynamo hands its backend, without a reset
-    torch.compile(backscatter._table_pixels, backend=graphs)(*calls[0])
-    assert graphs.frame_count == 2  # split by the call of grid_sample, kept eager
+@pytest.mark.parametrize("extra", [{}, SHIP_FEATURES, {"denoiser": "lee"}], ids=["plain", "ship", "lee"])
+def test_no_compiled_kernel_falls_back_to_eager_but_at_the_functions_kept_eager(extra):
+    # Dynamo keeps what it traced per function across simulators: forget it, so this traces anew
+    # (the later compiled tests then retrace too, their kernels read from inductor's disk cache).
+    torch._dynamo.reset()
+    counters.clear()
+    SarSimulator({**SMALL_SIM, **extra, "compile": True}).simulate(SCENES)
+    # Something Dynamo cannot trace skips the whole function, silently: every frame must compile,
+    # and only the calls of the functions kept out of compilation (torch.compiler.disable) may
+    # split a graph.
+    assert counters["frames"]["total"] > 0
+    assert counters["frames"]["ok"] == counters["frames"]["total"]
+    assert not counters["unimplemented"], list(counters["unimplemented"])
+    unexpected = [reason for reason in counters["graph_break"] if "torch.compiler.disable" not in reason]
+    assert not unexpected, unexpected
 
 
 def test_off_returns_the_function_itself():
