@@ -228,20 +228,20 @@ class Backscatter:
         (fused by ``sim.compile``); the damping, the zones and the modulation as in ``_facet_pixels``."""
         # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes:
         # s (2 / span) + (-1 - low (2 / span)) per axis.
-        axes = ((slope_y, low_y, span_y), (slope_x, low_x, span_x))
+        axes = [
+            (slope, -1.0 - low * (2.0 / span), 2.0 / span)
+            for slope, low, span in ((slope_y, low_y, span_y), (slope_x, low_x, span_x))
+        ]
         if torch.compiler.is_compiling():
             # Inductor writes the interleaved pairs in one fused pass; Dynamo cannot trace the
             # strided out= below, and would run this whole function eagerly.
-            where = torch.stack(
-                [torch.addcmul(-1.0 - low * (2.0 / span), s, 2.0 / span) for s, low, span in axes], -1
-            )
+            where = torch.stack([torch.addcmul(offset, slope, scale) for slope, offset, scale in axes], -1)
         else:
             # One pass per axis straight into the interleaved pairs: a third of the time of
             # three passes and a stack.
             where = slope_x.new_empty((*slope_x.shape, 2))
-            for axis, (slope, low, span) in enumerate(axes):
-                scale = 2.0 / span
-                torch.addcmul(-1.0 - low * scale, slope, scale, out=where[..., axis])
+            for axis, (slope, offset, scale) in enumerate(axes):
+                torch.addcmul(offset, slope, scale, out=where[..., axis])
         parts = tuple(_read_table(log_table, where).exp().unbind(1))
         return _mixed(parts, zones, bragg_damping, hydrodynamic)
 
