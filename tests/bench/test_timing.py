@@ -21,3 +21,23 @@ def test_quickest_interleaved_times_each_in_turn_and_keeps_each_ones_quickest(mo
     assert quickest == {"a": 1.0, "b": 4.0}
     # One call alone: its warm-up takes a's next 1.0, then 2 and 3.
     assert timing.quickest_seconds(lambda: call("a"), repeats=2) == 2.0
+
+
+def test_machine_description_names_the_cpu_generation_and_the_vector_instructions(monkeypatch, tmp_path):
+    cpuinfo = tmp_path / "cpuinfo"
+    first = (
+        "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 26\nmodel\t\t: 2\nmodel name\t: AMD EPYC\n"
+    )
+    # A second processor's block of another generation must not be read.
+    cpuinfo.write_text(first + "\nprocessor\t: 1\ncpu family\t: 25\nmodel\t\t: 1\nmodel name\t: Other\n")
+    monkeypatch.setattr(timing, "Path", lambda _: cpuinfo)
+    monkeypatch.setattr(timing.torch.backends.cpu, "get_cpu_capability", lambda: "AVX512")
+    described = timing.machine_description()
+    assert described.startswith("AMD EPYC (family 26 model 2, AVX512), ")
+    assert f"torch {timing.torch.__version__}" in described
+
+
+def test_machine_description_without_cpuinfo_still_names_the_vector_instructions(monkeypatch, tmp_path):
+    monkeypatch.setattr(timing, "Path", lambda _: tmp_path / "missing")
+    monkeypatch.setattr(timing.torch.backends.cpu, "get_cpu_capability", lambda: "DEFAULT")
+    assert "(DEFAULT)" in timing.machine_description()

@@ -12,15 +12,31 @@ import torch
 
 
 def machine_description() -> str:
-    """CPU model, core count, torch version and thread count of this run."""
+    """CPU model and generation, the vector instructions torch uses, core count, torch version
+    and thread count of this run.
+
+    The generation (x86 family and model) and torch's CPU capability tell apart hosts that
+    report the same model name: two "AMD EPYC" hosts of different generations ran a compiled
+    ``fast`` scene of nearly the same code in 15 and 7.5 ms.
+    """
     model = platform.processor() or platform.machine()
+    fields: dict[str, str] = {}
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
+            key, _, value = line.partition(":")
+            key = key.strip()
+            if key in ("model name", "cpu family", "model") and key not in fields:
+                fields[key] = value.strip()
+            if line.strip() == "":
+                break  # the first processor's block is enough
     except OSError:
         pass
+    model = fields.get("model name", model)
+    generation = (
+        [f"family {fields['cpu family']} model {fields.get('model', '?')}"] if "cpu family" in fields else []
+    )
+    capability = [torch.backends.cpu.get_cpu_capability()]
+    model = f"{model} ({', '.join(generation + capability)})"
     gpu = f", {torch.cuda.get_device_name()}" if torch.cuda.is_available() else ""
     return f"{model}, {os.cpu_count()} logical CPUs{gpu}, torch {torch.__version__}, {torch.get_num_threads()} thread(s)"
 
