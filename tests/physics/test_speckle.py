@@ -236,3 +236,57 @@ def test_a_quantile_table_is_copied_to_another_device_once():
     assert table.coefficients_on(torch.device("meta")) is first
     draws = table.quantile(torch.rand(3, 4, dtype=torch.float64, device="meta"))
     assert draws.shape == (3, 4) and draws.device.type == "meta"
+
+
+def test_draw_uniforms_are_the_numbers_the_eager_samplers_take_in_their_order():
+    generators = [torch.Generator().manual_seed(s) for s in (4, 5)]
+    drawn = speckle.draw_uniforms((6, 7), generators, 2, "cpu")
+    assert drawn.shape == (2, 2, 6, 7) and drawn.dtype == torch.float64
+    for scene, seed in enumerate((4, 5)):
+        generator = torch.Generator().manual_seed(seed)
+        for j in range(2):
+            assert torch.equal(drawn[scene, j], torch.rand((6, 7), dtype=torch.float64, generator=generator))
+
+
+def test_the_out_of_place_quantile_is_the_in_place_one_to_float64_rounding():
+    table = speckle.k_quantile_table(10.0)
+    # The extremes of torch's uniforms, 0 and 1 - 2^-53, and a plane of ordinary ones.
+    extremes = torch.tensor([0.0, 2.0**-53, 0.5, 1.0 - 2.0**-53], dtype=torch.float64)
+    uniform = torch.cat(
+        (extremes, torch.rand(10_000, dtype=torch.float64, generator=torch.Generator().manual_seed(1)))
+    )
+    kept = uniform.clone()
+    out_of_place = table.quantile_out_of_place(uniform)
+    assert torch.equal(uniform, kept)  # left as it is
+    in_place = table.quantile(uniform.clone())
+    assert torch.allclose(out_of_place, in_place, rtol=1e-13, atol=0.0)
+
+
+@pytest.mark.parametrize(
+    "model",
+    [
+        speckle.KSpeckle(looks=1.0, nu=10.0),  # one draw through the K table
+        speckle.KSpeckle(looks=1.64, nu=10.0),  # gamma texture times gamma speckle
+        speckle.KSpeckle(looks=1.0, nu=0.5),  # gamma texture times the exponential
+        speckle.GammaSpeckle(looks=1.0),
+        speckle.GammaSpeckle(looks=3.0),
+    ],
+    ids=["k_one_draw", "k_two_gammas", "k_gamma_exponential", "exponential", "gamma"],
+)
+def test_the_inversions_of_a_model_give_its_samples_from_the_same_streams(model):
+    intensity = torch.rand(2, 20, 30, dtype=torch.float64, generator=torch.Generator().manual_seed(9))
+    mean = torch.tensor([0.05, 0.2], dtype=torch.float64).reshape(2, 1, 1)
+
+    def streams(first):
+        return [torch.Generator().manual_seed(first + s) for s in range(2)]
+
+    expected = model(intensity, streams(10)) + speckle.thermal_noise(
+        tuple(intensity.shape), mean, 1.64, streams(20)
+    )
+    inversions, noise = model.inversions, speckle.thermal_inversions(1.64)
+    uniforms = speckle.draw_uniforms((20, 30), streams(10), len(inversions), "cpu")
+    noise_uniforms = speckle.draw_uniforms((20, 30), streams(20), len(noise), "cpu")
+    drawn = speckle.speckled_intensity(intensity, uniforms, inversions, mean, noise_uniforms, noise)
+    assert torch.allclose(drawn, expected, rtol=1e-13, atol=0.0)
+    alone = speckle.speckled_intensity(intensity, uniforms, inversions)
+    assert torch.allclose(alone, model(intensity, streams(10)), rtol=1e-13, atol=0.0)

@@ -9,7 +9,9 @@ from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, 
 from wakeml import SarSimulator
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
-from wakeml.simulator import kernels
+from wakeml.physics import speckle
+from wakeml.plugins.contracts import NoiseStatistics
+from wakeml.simulator import core, kernels
 
 SHIP_FEATURES = {"ship_echo": True, "turbulent_wake": True, "wake": {"breaking": True}}
 
@@ -17,8 +19,14 @@ SHIP_FEATURES = {"ship_echo": True, "turbulent_wake": True, "wake": {"breaking":
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "extra",
-    [{}, {"radar": {"unresolved_tilt": True}}, SHIP_FEATURES],
-    ids=["plain", "unresolved_tilt", "ship_features"],
+    [
+        {},
+        {"radar": {"unresolved_tilt": True}},
+        SHIP_FEATURES,
+        {"noise_grid": "output"},  # 1.64 looks: K texture and speckle as two gamma draws, gamma thermal noise
+        {"speckle": "gamma", "radar": {"thermal_noise": False}},
+    ],
+    ids=["plain", "unresolved_tilt", "ship_features", "two_speckle_draws", "gamma_no_thermal_noise"],
 )
 def test_compiled_layers_equal_the_eager_ones_within_the_float32_tolerance(extra):
     settings = {**SMALL_SIM, **extra}
@@ -61,7 +69,11 @@ def test_the_compiled_median_is_the_eager_one_exactly():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("extra", [{}, SHIP_FEATURES, {"denoiser": "lee"}], ids=["plain", "ship", "lee"])
+@pytest.mark.parametrize(
+    "extra",
+    [{}, SHIP_FEATURES, {"denoiser": "lee"}, {"noise_grid": "output"}],
+    ids=["plain", "ship", "lee", "two_speckle_draws"],
+)
 def test_no_compiled_kernel_falls_back_to_eager_but_at_the_functions_kept_eager(extra):
     # Dynamo keeps what it traced per function across simulators: forget it, so this traces anew
     # (the later compiled tests then retrace too, their kernels read from inductor's disk cache).
@@ -99,3 +111,27 @@ def test_scene_by_scene_slices_the_batch_and_passes_the_rest_whole():
     calls.clear()
     assert torch.equal(kernels.scene_by_scene(fn, 1, x[:1], table, 2.0), x[:1] * 2.0 + 5.0)
     assert calls == [(1, 5)]
+
+
+class _ForeignSpeckle:
+    """Stands for a plugin's speckle model: its module is not wakeml's."""
+
+    statistics = NoiseStatistics(1.0, 0.0, 1.0)
+    inversions = (speckle.Inversion(),)
+
+    def __call__(self, intensity, generators):
+        return intensity
+
+
+def test_only_a_built_in_speckle_model_is_drawn_by_the_fused_kernel(monkeypatch):
+    assert SarSimulator({**SMALL_SIM, "compile": False})._speckle_inversions is None
+    builtin = SarSimulator({**SMALL_SIM, "compile": True})
+    assert builtin._speckle_inversions == builtin.speckle.inversions
+    build = core.plugins.build
+
+    def with_foreign_speckle(kind, name, params=None):
+        return _ForeignSpeckle() if kind == "speckle" else build(kind, name, params)
+
+    monkeypatch.setattr(core.plugins, "build", with_foreign_speckle)
+    # A plugin keeps its own __call__, whatever it holds.
+    assert SarSimulator({**SMALL_SIM, "compile": True})._speckle_inversions is None

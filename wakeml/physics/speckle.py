@@ -110,6 +110,18 @@ class QuantileTable:
         log_q = c3.mul(r).add_(c2).mul_(r).add_(c1).mul_(r).add_(c0)
         return log_q.exp_().reshape(index.shape)
 
+    def quantile_out_of_place(self, uniform: Tensor) -> Tensor:
+        """``quantile`` written out of place, ``uniform`` left as it is: the form ``torch.compile``
+        fuses into one loop, the gathers from the table included (``sim.compile``: 0.29 against
+        0.62 ms for ``quantile`` at 294^2 on one thread). The same values to float64 rounding."""
+        intervals = self.coefficients.shape[1]
+        position = torch.log(uniform / (1.0 - uniform)).sub(self.start).mul(1.0 / self.step)
+        position = position.clamp(0.0, intervals * (1.0 - 1e-15))
+        index = position.long()
+        r = position - index
+        c0, c1, c2, c3 = self.coefficients_on(uniform.device)
+        return torch.exp(((c3[index] * r + c2[index]) * r + c1[index]) * r + c0[index])
+
 
 def _logit_nodes(nodes: int) -> np.ndarray:
     """s at the nodes of a ``QuantileTable``: evenly spaced over every float64 uniform torch draws."""
@@ -269,6 +281,82 @@ def sample_unit_k_one_look(
     return k_quantile_table(float(nu)).quantile(uniform)
 
 
+@dataclass(frozen=True)
+class Inversion:
+    """Unit-mean samples from uniforms U on [0, 1), one each, by inversion: -ln(1 - U), the
+    exponential distribution, where ``table`` is None, else ``table``'s quantile function.
+
+    A model whose factor is a product of such draws (``KSpeckle.inversions``) can be drawn
+    by ``draw_uniforms`` and ``unit_factors``, which ``torch.compile`` fuses, to the values
+    of its eager sampler within float64 rounding.
+    """
+
+    table: QuantileTable | None = None
+
+    def __call__(self, uniform: Tensor) -> Tensor:
+        """The samples of float64 ``uniform`` (left as it is)."""
+        if self.table is None:
+            return torch.log(1.0 - uniform).neg()
+        return self.table.quantile_out_of_place(uniform)
+
+
+def gamma_inversion(concentration: float) -> Inversion:
+    """The ``Inversion`` of Gamma(shape, rate = ``concentration``), the samplers' own
+    (``sample_unit_gamma``): the exponential's closed form for a concentration of 1."""
+    return Inversion(None if concentration == 1.0 else gamma_quantile_table(float(concentration)))
+
+
+def draw_uniforms(
+    shape: tuple[int, ...], generators: Sequence[torch.Generator], count: int, device: torch.device | str
+) -> Tensor:
+    """(B, count, *shape) float64 uniforms, ``count`` planes per scene from its own generator in
+    turn: the numbers the eager samplers of ``count`` draws take from it, in their order."""
+    uniforms = torch.empty((len(generators), count, *shape), dtype=torch.float64, device=device)
+    for scene, generator in zip(uniforms, generators, strict=True):
+        scene.uniform_(0.0, 1.0, generator=generator)  # as torch.rand fills a new tensor
+    return uniforms
+
+
+def unit_factors(uniforms: Tensor, inversions: Sequence[Inversion]) -> Tensor:
+    """The product over j of ``inversions[j](uniforms[:, j])``, float64, (B, *shape)."""
+    factor = inversions[0](uniforms[:, 0])
+    for j in range(1, len(inversions)):
+        factor = factor * inversions[j](uniforms[:, j])
+    return factor
+
+
+def speckled_intensity(
+    intensity: Tensor,
+    speckle_uniforms: Tensor,
+    speckle: Sequence[Inversion],
+    noise_mean: Tensor | None = None,
+    noise_uniforms: Tensor | None = None,
+    noise: Sequence[Inversion] = (),
+) -> Tensor:
+    """intensity x speckle factor (N1) + thermal noise about ``noise_mean`` (N5), in the dtype of
+    ``intensity``: the model's ``__call__`` plus ``thermal_noise`` as one expression of
+    uniforms drawn beforehand (``draw_uniforms``), which ``torch.compile`` fuses into one
+    loop (``sim.compile``).
+
+    Args:
+        intensity: (B, H, W).
+        speckle_uniforms: (B, len(speckle), H, W), from each scene's speckle stream.
+        speckle: the speckle model's ``inversions``.
+        noise_mean: the thermal noise's mean per scene, (B, 1, 1), or None for none.
+        noise_uniforms: (B, len(noise), H, W), from each scene's thermal-noise stream.
+        noise: ``thermal_inversions`` of the noise's looks.
+    """
+    noisy = intensity * unit_factors(speckle_uniforms, speckle).to(intensity.dtype)
+    if noise_mean is not None and noise_uniforms is not None:
+        noisy = noisy + noise_mean * unit_factors(noise_uniforms, noise).to(intensity.dtype)
+    return noisy
+
+
+def thermal_inversions(looks: float) -> tuple[Inversion, ...]:
+    """The draws of ``thermal_noise`` with ``looks`` looks, as ``Inversion``s."""
+    return (gamma_inversion(looks),)
+
+
 Draw = Callable[[tuple[int, ...], torch.Generator, torch.device], Tensor]
 """Unit-mean noise factors of one scene: (shape, generator, device) -> float64 samples."""
 
@@ -338,6 +426,14 @@ class KSpeckle:
         )
 
     @property
+    def inversions(self) -> tuple[Inversion, ...]:
+        """The draws whose product is a sample's factor, each from the next uniforms of the
+        scene's stream, as ``__call__`` draws them (``speckled_intensity``)."""
+        if self.single_draw:
+            return (Inversion(k_quantile_table(float(self.nu))),)
+        return (gamma_inversion(self.nu), gamma_inversion(self.looks))
+
+    @property
     def single_draw(self) -> bool:
         """Whether a sample is one inversion of the K quantile function (one look, nu in
         ``SINGLE_DRAW_NU``) rather than texture and speckle drawn apart: the same distribution
@@ -374,6 +470,11 @@ class GammaSpeckle:
     @property
     def statistics(self) -> NoiseStatistics:
         return NoiseStatistics(1.0 / self.looks, *log_speckle_moments(self.looks))
+
+    @property
+    def inversions(self) -> tuple[Inversion, ...]:
+        """The one draw of a sample's factor, as ``__call__`` draws it (``speckled_intensity``)."""
+        return (gamma_inversion(self.looks),)
 
     def __call__(self, intensity: Tensor, generators: Sequence[torch.Generator]) -> Tensor:
         return _per_scene(intensity, generators, _gamma_product((self.looks,)))

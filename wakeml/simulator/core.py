@@ -20,7 +20,13 @@ from torch import Tensor
 from wakeml import plugins
 from wakeml.physics.kelvin import Hull
 from wakeml.physics.resolution import resize_images
-from wakeml.physics.speckle import thermal_noise
+from wakeml.physics.speckle import (
+    Inversion,
+    draw_uniforms,
+    speckled_intensity,
+    thermal_inversions,
+    thermal_noise,
+)
 from wakeml.plugins.contracts import OmnidirectionalSpectrum, Simulator, Spreading
 from wakeml.scene import Scene
 from wakeml.ships import NO_SHIP, SHIPS
@@ -129,6 +135,12 @@ class SarSimulator:
         # Only the built-in filters are known to be plain tensor code that inductor can fuse.
         builtin = type(self.denoiser).__module__.startswith("wakeml.")
         self._denoise = fused(self.denoiser.__call__, config.compile and builtin)
+        # With sim.compile, a built-in speckle model's draws and the thermal noise run as one
+        # fused expression of uniforms drawn beforehand (torch.compile cannot trace a generator).
+        self._speckle_inversions: tuple[Inversion, ...] | None = None
+        if config.compile and type(self.speckle).__module__.startswith("wakeml."):
+            self._speckle_inversions = getattr(self.speckle, "inversions", None)
+        self._speckled = fused(speckled_intensity, config.compile)
         self.wake_solver: WakeSolver = solver_of(config.wake_solver, config.wake)
         self.grid = SimGrid(config, self.device)
         spectra: LruCache[Any] = LruCache(config.cache_size)
@@ -348,17 +360,39 @@ class SarSimulator:
 
     def _run_speckle(self, run: _Run) -> None:
         intensity = run.noise_grid["intensity"]
-        noisy = self.speckle(intensity, speckle_generators(run.batch.scenes, self.device))
+        scenes = run.batch.scenes
         nesz = self.config.radar.nesz
-        if nesz > 0.0:
-            # On the image's scale: the NESZ over each scene's open-sea reference NRCS.
-            mean = nesz / run.layers["reference_nrcs"]
-            looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
-            generators = noise_generators(run.batch.scenes, self.device)
-            noisy = noisy + thermal_noise(tuple(intensity.shape), mean, looks, generators)
+        # On the image's scale: the NESZ over each scene's open-sea reference NRCS.
+        mean = nesz / run.layers["reference_nrcs"] if nesz > 0.0 else None
+        looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
+        if self._speckle_inversions is not None:
+            noisy = self._fused_speckle(intensity, scenes, mean, looks, self._speckle_inversions)
+        else:
+            noisy = self.speckle(intensity, speckle_generators(scenes, self.device))
+            if mean is not None:
+                generators = noise_generators(scenes, self.device)
+                noisy = noisy + thermal_noise(tuple(intensity.shape), mean, looks, generators)
         run.noise_grid["noisy_intensity"] = noisy
         if run.plan.keeps("noisy_intensity"):
             run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
+
+    def _fused_speckle(
+        self,
+        intensity: Tensor,
+        scenes: Sequence[Scene],
+        mean: Tensor | None,
+        looks: float,
+        speckle: tuple[Inversion, ...],
+    ) -> Tensor:
+        """The speckle and thermal noise of ``_run_speckle`` from the same streams, drawn eagerly
+        and mapped to the noisy intensity by one compiled kernel."""
+        shape = tuple(intensity.shape[1:])
+        uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), self.device)
+        if mean is None:
+            return self._speckled(intensity, uniforms, speckle)
+        noise = thermal_inversions(looks)
+        noise_uniforms = draw_uniforms(shape, noise_generators(scenes, self.device), len(noise), self.device)
+        return self._speckled(intensity, uniforms, speckle, mean, noise_uniforms, noise)
 
     def _run_denoise(self, run: _Run) -> None:
         noisy = run.noise_grid["noisy_intensity"]

@@ -1,7 +1,8 @@
 """The stages' per-pixel work fused by ``torch.compile`` when ``sim.compile`` is on (docs/design.md §3.7).
 
-The facet NRCS, velocity bunching and the median filter are chains of tens of
-elementwise passes over the grid; run one pass at a time each reads and writes the
+The facet NRCS, velocity bunching, the speckle and thermal noise
+(``wakeml.physics.speckle.speckled_intensity``) and the median filter are chains of
+tens of elementwise passes over the grid; run one pass at a time each reads and writes the
 whole grid again, and memory traffic, not arithmetic, sets their cost. Inductor
 fuses each chain into one vectorised C++ loop. Its compiled code is cached on disk
 (``TORCHINDUCTOR_CACHE_DIR``, by default under the temporary directory), so a
