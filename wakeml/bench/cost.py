@@ -98,9 +98,14 @@ def bench_preset(
         fused_simulator = SarSimulator({**settings, "compile": True})
         first_call = once_seconds(lambda: one_scene(fused_simulator, record=False))
         timed["fused"] = lambda: one_scene(fused_simulator, record=False)
+        # A compiled stream simulates its batches so (its first one compiles the batch's kernels).
+        timed["fused_batch"] = lambda: fused_simulator.simulate(
+            [dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]
+        )
     quickest = quickest_interleaved(timed, repeats)
     warm, batch, cold, floor = (quickest[name] for name in ("warm", "batch", "cold", "floor"))
     every_facet, fused = quickest.get("every_facet", math.nan), quickest.get("fused", math.nan)
+    fused_batch = quickest.get("fused_batch", math.nan)
     stages = {s: min(v) for s, v in stage_times.items()}
     return {
         "preset": preset,
@@ -111,6 +116,7 @@ def bench_preset(
         "compiled_scene_ms": fused * 1e3,
         "compile_first_call_s": first_call,
         f"batch_{BATCH}_ms_per_scene": batch / BATCH * 1e3,
+        f"compiled_batch_{BATCH}_ms_per_scene": fused_batch / BATCH * 1e3,
         "scene_uncached_ms": cold * 1e3,
         "fft_floor_ms": floor * 1e3,
         "ratio_to_fft": warm / floor,
@@ -261,7 +267,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -
         "compiled_scene_ms: the "
         "same with sim.compile=true (the per-pixel work fused by torch.compile), once compile_first_call_s "
         f"(compilation included, from the on-disk cache if an earlier process filled it) is paid; "
-        f"batch_{BATCH}_ms_per_scene: {BATCH} scenes in one call, per scene (eager); scene_uncached_ms: one "
+        f"batch_{BATCH}_ms_per_scene: {BATCH} scenes in one call, per scene (eager), and "
+        f"compiled_batch_{BATCH}_ms_per_scene the same compiled; scene_uncached_ms: one "
         "scene with no cache; fft_floor_ms: the bare torch FFTs of that scene; *_ms per stage: where the "
         "eager time goes.",
     ]
