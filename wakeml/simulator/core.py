@@ -387,10 +387,14 @@ class SarSimulator:
         """The speckle and thermal noise of ``_run_speckle`` from the same streams, drawn eagerly
         and mapped to the noisy intensity by one compiled kernel."""
         shape = tuple(intensity.shape[1:])
+        noise = thermal_inversions(looks) if mean is not None else ()
+        for inversion in (*speckle, *noise):
+            if inversion.table is not None:
+                # Copied to the device here, eagerly, so the compiled kernel only reads the copy.
+                inversion.table.coefficients_on(self.device)
         uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), self.device)
         if mean is None:
             return self._speckled(intensity, uniforms, speckle)
-        noise = thermal_inversions(looks)
         noise_uniforms = draw_uniforms(shape, noise_generators(scenes, self.device), len(noise), self.device)
         return self._speckled(intensity, uniforms, speckle, mean, noise_uniforms, noise)
 
