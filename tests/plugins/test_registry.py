@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from tests.conftest import SMALL_SIM
-from wakeml import Scene, plugins, simulate
+from wakeml import SarSimulator, Scene, plugins, simulate
 from wakeml.errors import ParameterError
 from wakeml.plugins import PluginError
 
@@ -116,6 +116,21 @@ def test_a_plugin_is_used_by_name_with_its_parameters(site):
         ParameterError, match=r"sim\.components\.scaled: .*unexpected keyword argument 'colour'"
     ):
         _denoised("scaled", colour=1)
+
+
+def test_a_plugin_is_neither_compiled_nor_shared_between_threads(site):
+    install_fake(
+        site,
+        "fake-denoisers",
+        {"wakeml.denoisers": {"scaled": "fake_denoisers:Scaled"}},
+        {"fake_denoisers": DENOISERS},
+    )
+    simulator = SarSimulator({**SMALL_SIM, "denoiser": "scaled", "compile": True})
+    # Behind its checks, whose class is wakeml's own: still not one of wakeml's components.
+    assert not plugins.is_own(simulator.denoiser) and plugins.is_own(simulator.speckle)
+    assert simulator._denoise == simulator.denoiser.__call__  # not compiled
+    assert not simulator._thread_safe
+    assert SarSimulator({**SMALL_SIM, "compile": True})._thread_safe
 
 
 def test_a_plugin_naming_only_its_parameter_gets_the_full_key(site):

@@ -10,6 +10,7 @@ from wakeml import SarSimulator
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
 from wakeml.physics import speckle
+from wakeml.plugins.checks import CheckedImageModel
 from wakeml.plugins.contracts import NoiseStatistics
 from wakeml.simulator import core, kernels
 
@@ -124,14 +125,21 @@ class _ForeignSpeckle:
 
 
 def test_only_a_built_in_speckle_model_is_drawn_by_the_fused_kernel(monkeypatch):
-    assert SarSimulator({**SMALL_SIM, "compile": False})._speckle_inversions is None
+    assert SarSimulator({**SMALL_SIM, "compile": False})._fused_inversions() is None
     builtin = SarSimulator({**SMALL_SIM, "compile": True})
-    assert builtin._speckle_inversions == builtin.speckle.inversions
+    assert builtin._fused_inversions() == builtin.speckle.inversions
+    builtin.speckle = speckle.GammaSpeckle(looks=3.0)  # a model replaced is followed
+    assert builtin._fused_inversions() == speckle.GammaSpeckle(looks=3.0).inversions
     build = core.plugins.build
 
     def with_foreign_speckle(kind, name, params=None):
-        return _ForeignSpeckle() if kind == "speckle" else build(kind, name, params)
+        if kind != "speckle":
+            return build(kind, name, params)
+        # As the registry hands a third-party model over: behind its checks, whose class is wakeml's.
+        return CheckedImageModel(_ForeignSpeckle(), "speckle 'foreign' (tests)")
 
     monkeypatch.setattr(core.plugins, "build", with_foreign_speckle)
-    # A plugin keeps its own __call__, whatever it holds.
-    assert SarSimulator({**SMALL_SIM, "compile": True})._speckle_inversions is None
+    # A plugin keeps its own __call__, whatever it holds, and runs on its caller's thread.
+    foreign = SarSimulator({**SMALL_SIM, "compile": True})
+    assert foreign.speckle.inversions == _ForeignSpeckle.inversions  # it does hold them
+    assert foreign._fused_inversions() is None and not foreign._thread_safe

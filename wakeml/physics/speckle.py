@@ -301,7 +301,7 @@ class Inversion:
 
 
 def gamma_inversion(concentration: float) -> Inversion:
-    """The ``Inversion`` of Gamma(shape, rate = ``concentration``), the samplers' own
+    """The ``Inversion`` of Gamma(shape = rate = ``concentration``), the samplers' own
     (``sample_unit_gamma``): the exponential's closed form for a concentration of 1."""
     return Inversion(None if concentration == 1.0 else gamma_quantile_table(float(concentration)))
 
@@ -313,7 +313,10 @@ def draw_uniforms(
     turn: the numbers the eager samplers of ``count`` draws take from it, in their order."""
     uniforms = torch.empty((len(generators), count, *shape), dtype=torch.float64, device=device)
     for scene, generator in zip(uniforms, generators, strict=True):
-        scene.uniform_(0.0, 1.0, generator=generator)  # as torch.rand fills a new tensor
+        # A plane per call, as torch.rand fills each draw's new tensor: on a GPU the numbers
+        # of one call depend on how many it fills.
+        for plane in scene:
+            plane.uniform_(0.0, 1.0, generator=generator)
     return uniforms
 
 
@@ -348,12 +351,14 @@ def speckled_intensity(
     """
     noisy = intensity * unit_factors(speckle_uniforms, speckle).to(intensity.dtype)
     if noise_mean is not None and noise_uniforms is not None:
-        noisy = noisy + noise_mean * unit_factors(noise_uniforms, noise).to(intensity.dtype)
+        noisy = noisy + noise_mean * unit_factors(noise_uniforms, noise).to(noise_mean.dtype)
     return noisy
 
 
+@functools.cache
 def thermal_inversions(looks: float) -> tuple[Inversion, ...]:
-    """The draws of ``thermal_noise`` with ``looks`` looks, as ``Inversion``s."""
+    """The draws of ``thermal_noise`` with ``looks`` looks, as ``Inversion``s (the same objects
+    for the same looks)."""
     return (gamma_inversion(looks),)
 
 

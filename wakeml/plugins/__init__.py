@@ -5,7 +5,7 @@ the Protocol each kind of component implements; ``checks`` wraps third-party com
 so that their outputs are checked at every call.
 """
 
-from wakeml.plugins.checks import PluginError
+from wakeml.plugins.checks import PluginError, is_own
 from wakeml.plugins.contracts import (
     Denoiser,
     NoiseStatistics,
@@ -45,6 +45,7 @@ __all__ = [
     "build",
     "builtin_defaults",
     "installed",
+    "is_own",
     "load",
     "load_simulator",
     "refresh",

@@ -63,6 +63,13 @@ class Checked:
         return f"checked {self.label}: {self.component!r}"
 
 
+def is_own(component: Any) -> bool:
+    """Whether ``component`` is one of wakeml's own, not a third-party one behind its checks
+    (``Checked``, whose class is wakeml's too): only its own are known to be plain tensor
+    code that ``torch.compile`` may fuse and threads may share."""
+    return not isinstance(component, Checked) and type(component).__module__.split(".")[0] == "wakeml"
+
+
 class CheckedImageModel(Checked):
     """Speckle models and denoisers: (B, H, W) intensity in, the same shape, dtype, finite and >= 0 out."""
 

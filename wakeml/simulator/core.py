@@ -21,7 +21,9 @@ from wakeml import plugins
 from wakeml.physics.kelvin import Hull
 from wakeml.physics.resolution import resize_images
 from wakeml.physics.speckle import (
+    GammaSpeckle,
     Inversion,
+    KSpeckle,
     draw_uniforms,
     speckled_intensity,
     thermal_inversions,
@@ -132,15 +134,13 @@ class SarSimulator:
         )
         self.speckle = plugins.build("speckle", config.speckle, config.speckle_params())
         self.denoiser = plugins.build("denoiser", config.denoiser, config.component_params(config.denoiser))
-        # Only the built-in filters are known to be plain tensor code that inductor can fuse.
-        builtin = type(self.denoiser).__module__.startswith("wakeml.")
-        self._denoise = fused(self.denoiser.__call__, config.compile and builtin)
+        # Only wakeml's own filters are known to be plain tensor code that inductor can fuse.
+        self._denoise = fused(self.denoiser.__call__, config.compile and plugins.is_own(self.denoiser))
         # With sim.compile, a built-in speckle model's draws and the thermal noise run as one
         # fused expression of uniforms drawn beforehand (torch.compile cannot trace a generator).
-        self._speckle_inversions: tuple[Inversion, ...] | None = None
-        if config.compile and type(self.speckle).__module__.startswith("wakeml."):
-            self._speckle_inversions = getattr(self.speckle, "inversions", None)
-        self._speckled = fused(speckled_intensity, config.compile)
+        self._speckled = fused(speckled_intensity, True) if config.compile else None
+        self._inversions_of: object = None
+        self._inversions: tuple[Inversion, ...] = ()
         self.wake_solver: WakeSolver = solver_of(config.wake_solver, config.wake)
         self.grid = SimGrid(config, self.device)
         spectra: LruCache[Any] = LruCache(config.cache_size)
@@ -164,7 +164,7 @@ class SarSimulator:
         # Built-in components are plain tensor code with no state of their own, which a batch
         # may run in threads; a plugin is not assumed to be (``batch_threads``).
         components = (self.speckle, self.denoiser, spectrum, spreading, bragg_spectrum, bragg_spreading)
-        self._thread_safe = all(type(c).__module__.startswith("wakeml.") for c in components)
+        self._thread_safe = all(plugins.is_own(c) for c in components)
 
     @property
     def spectrum(self) -> OmnidirectionalSpectrum:
@@ -365,8 +365,9 @@ class SarSimulator:
         # On the image's scale: the NESZ over each scene's open-sea reference NRCS.
         mean = nesz / run.layers["reference_nrcs"] if nesz > 0.0 else None
         looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
-        if self._speckle_inversions is not None:
-            noisy = self._fused_speckle(intensity, scenes, mean, looks, self._speckle_inversions)
+        inversions = self._fused_inversions()
+        if inversions is not None:
+            noisy = self._fused_speckle(intensity, scenes, mean, looks, inversions)
         else:
             noisy = self.speckle(intensity, speckle_generators(scenes, self.device))
             if mean is not None:
@@ -376,26 +377,39 @@ class SarSimulator:
         if run.plan.keeps("noisy_intensity"):
             run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
 
+    def _fused_inversions(self) -> tuple[Inversion, ...] | None:
+        """The speckle model's draws where they run fused (``sim.compile``, and the model is a
+        ``KSpeckle`` or ``GammaSpeckle`` itself, not a plugin or a subclass with a ``__call__``
+        of its own), else None; taken anew whenever ``self.speckle`` has been replaced."""
+        if self._speckled is None or type(self.speckle) not in (KSpeckle, GammaSpeckle):
+            return None
+        if self._inversions_of is not self.speckle:
+            self._inversions_of, self._inversions = self.speckle, self.speckle.inversions
+        return self._inversions
+
     def _fused_speckle(
         self,
         intensity: Tensor,
-        scenes: Sequence[Scene],
+        scenes: list[Scene],
         mean: Tensor | None,
         looks: float,
         speckle: tuple[Inversion, ...],
     ) -> Tensor:
         """The speckle and thermal noise of ``_run_speckle`` from the same streams, drawn eagerly
         and mapped to the noisy intensity by one compiled kernel."""
-        shape = tuple(intensity.shape[1:])
+        assert self._speckled is not None
+        if len(scenes) != intensity.shape[0]:
+            raise ValueError(f"{len(scenes)} scenes for a batch of {intensity.shape[0]} intensities")
+        shape, device = tuple(intensity.shape[1:]), intensity.device
         noise = thermal_inversions(looks) if mean is not None else ()
         for inversion in (*speckle, *noise):
             if inversion.table is not None:
                 # Copied to the device here, eagerly, so the compiled kernel only reads the copy.
-                inversion.table.coefficients_on(self.device)
-        uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), self.device)
+                inversion.table.coefficients_on(device)
+        uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), device)
         if mean is None:
             return self._speckled(intensity, uniforms, speckle)
-        noise_uniforms = draw_uniforms(shape, noise_generators(scenes, self.device), len(noise), self.device)
+        noise_uniforms = draw_uniforms(shape, noise_generators(scenes, self.device), len(noise), device)
         return self._speckled(intensity, uniforms, speckle, mean, noise_uniforms, noise)
 
     def _run_denoise(self, run: _Run) -> None:
