@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -87,7 +88,11 @@ def test_a_killed_fit_resumes_into_the_same_run(tmp_path, monkeypatch):
     # The killed fit had a process of its own; the resume runs here, through the CLI's entry
     # point (a process more would add its imports only).
     monkeypatch.chdir(tmp_path)
-    assert main(["fit", *overrides, "trainer.max_steps=9", "ckpt_path=last"]) == 0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["fit", *overrides, "trainer.max_steps=9", "ckpt_path=last"]) == 0
+    # Lightning warns of a checkpoint directory in use; resuming from it, that is no news.
+    assert not [w for w in caught if "exists and is not empty" in str(w.message)]
     client = _client(tmp_path)
     runs = client.search_runs([client.get_experiment_by_name("wakeml").experiment_id])
     assert [r.info.run_id for r in runs] == [run_id]  # the same run, no new one

@@ -9,6 +9,7 @@ checkpoint into the same MLflow run, its step count continuing.
 
 import shutil
 import signal
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,10 @@ from wakeml.training.checkpoints import CheckpointConfig, ResumePoint
 from wakeml.training.projection import WallTimeProjection
 from wakeml.training.quiet import silence_known_messages
 from wakeml.training.tracking import LoggerConfig, experiment_id, flatten, read_run_id, write_run_id
+
+RESUME_WARNING = r"Checkpoint directory .* exists and is not empty"
+"""Lightning's warning about a checkpoint directory it finds in use, silenced where the fit
+resumes from it (``ckpt_path=last``) and kept for a new run, where it warns of overwriting."""
 
 
 def prepare(overrides: list[str]) -> tuple[dict[str, Any], WakeDataModule, WakeClassifier]:
@@ -189,7 +194,11 @@ def fit(
         default_root_dir=out,
     )
     try:
-        trainer.fit(model, datamodule=data, ckpt_path=ckpt_path)
+        with warnings.catch_warnings():
+            if run_id is not None:
+                # Resuming, the checkpoints are there on purpose; on a new run the warning stays.
+                warnings.filterwarnings("ignore", message=RESUME_WARNING)
+            trainer.fit(model, datamodule=data, ckpt_path=ckpt_path)
     except (SystemExit, KeyboardInterrupt):
         if resume.stopped_by is None:
             raise
