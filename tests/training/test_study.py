@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -23,6 +24,7 @@ from wakeml.training.tracking import RUN_ID_FILE
 from wakeml.training.tuning import (
     StepPruning,
     TuneConfig,
+    experimental_heartbeat,
     is_surplus,
     make_sampler,
     open_study,
@@ -210,13 +212,18 @@ def test_best_params_must_name_fit_keys(tmp_path):
 @pytest.mark.filterwarnings("error::FutureWarning")  # as Optuna's deprecated callback keyword warns
 def test_the_trial_of_a_killed_process_goes_back_in_the_queue_with_its_values(tmp_path):
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
-    study = open_study("s", url, optuna.samplers.RandomSampler(seed=0), optuna.pruners.NopPruner(), 1)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        study = open_study("s", url, optuna.samplers.RandomSampler(seed=0), optuna.pruners.NopPruner(), 1)
+    # The heartbeat is Optuna's experimental API, used on purpose: no warning at every study.
+    assert not [w for w in caught if issubclass(w.category, optuna.exceptions.ExperimentalWarning)]
     trial = study.ask()
     value = trial.suggest_float("learning_rate", 1e-5, 0.5, log=True)
     study._storage.record_heartbeat(trial._trial_id)  # then its process dies: no more beats
     time.sleep(3.5)  # past the grace period of two heartbeats, counted in whole seconds
-    optuna.storages.fail_stale_trials(study)
-    first, retry = study.get_trials(deepcopy=False)
-    assert first.state == TrialState.FAIL and retry.state == TrialState.WAITING
-    assert retry.params == {"learning_rate": value}
-    assert RetryHeartbeatStaleTrialCallback.retried_trial_number(retry) == first.number
+    with experimental_heartbeat():
+        optuna.storages.fail_stale_trials(study)
+        first, retry = study.get_trials(deepcopy=False)
+        assert first.state == TrialState.FAIL and retry.state == TrialState.WAITING
+        assert retry.params == {"learning_rate": value}
+        assert RetryHeartbeatStaleTrialCallback.retried_trial_number(retry) == first.number

@@ -31,6 +31,7 @@ from wakeml.training.tuning import (
     StepPruning,
     TuneConfig,
     counted_trials,
+    experimental_heartbeat,
     has_complete_trial,
     is_surplus,
     make_pruner,
@@ -187,7 +188,8 @@ def run_study(
         client.set_tag(result.run_id, "optuna.state", "COMPLETE")
         return result.best_val_acc
 
-    optuna.storages.fail_stale_trials(study)  # a killed process's trials go back in the queue
+    with experimental_heartbeat():
+        optuna.storages.fail_stale_trials(study)  # a killed process's trials go back in the queue
     while counted_trials(study) < n_trials:
         study.optimize(objective, n_trials=1, catch=(SurplusTrial,))
         last = next(t for t in study.get_trials(deepcopy=False) if t.number == ran[-1])

@@ -9,6 +9,7 @@ import dataclasses
 import fcntl
 import math
 import os
+import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -192,6 +193,16 @@ def default_storage_uri() -> str:
     return f"sqlite:///{Path.cwd().resolve() / 'optuna.db'}"
 
 
+@contextmanager
+def experimental_heartbeat() -> Iterator[None]:
+    """Optuna's heartbeat API without its ExperimentalWarning at every study: experimental since
+    Optuna 2.8, it is still the way a study resumes a killed process's trials, and the tests
+    pin what this project uses of it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        yield
+
+
 def open_study(
     name: str,
     url: str,
@@ -204,12 +215,13 @@ def open_study(
     A heartbeat marks the trials of a killed process as failed, and those are put back
     in the queue with their values, so an interrupted study resumes where it stopped.
     """
-    storage = RDBStorage(
-        url,
-        heartbeat_interval=heartbeat_s,
-        grace_period=2 * heartbeat_s,
-        heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=2),
-    )
+    with experimental_heartbeat():
+        storage = RDBStorage(
+            url,
+            heartbeat_interval=heartbeat_s,
+            grace_period=2 * heartbeat_s,
+            heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=2),
+        )
     return optuna.create_study(
         storage=storage,
         study_name=name,
