@@ -267,9 +267,7 @@ def sample_unit_gamma(
     element), and small shapes keep their small values, down to the least U (§5).
     """
     uniform = torch.rand(shape, dtype=torch.float64, device=device, generator=generator)
-    if concentration == 1.0:
-        return _one_minus(uniform).log_().neg_()
-    return gamma_quantile_table(float(concentration)).quantile(uniform)
+    return gamma_inversion(concentration).in_place(uniform)
 
 
 def sample_unit_k_one_look(
@@ -294,10 +292,16 @@ class Inversion:
     table: QuantileTable | None = None
 
     def __call__(self, uniform: Tensor) -> Tensor:
-        """The samples of float64 ``uniform`` (left as it is)."""
+        """The samples of float64 ``uniform`` (left as it is), out of place for ``torch.compile``."""
         if self.table is None:
             return torch.log(1.0 - uniform).neg()
         return self.table.quantile_out_of_place(uniform)
+
+    def in_place(self, uniform: Tensor) -> Tensor:
+        """The same samples, eagerly, in the storage of ``uniform`` (consumed)."""
+        if self.table is None:
+            return _one_minus(uniform).log_().neg_()
+        return self.table.quantile(uniform)
 
 
 def gamma_inversion(concentration: float) -> Inversion:

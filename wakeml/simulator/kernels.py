@@ -2,8 +2,8 @@
 
 The facet NRCS, velocity bunching, the speckle and thermal noise
 (``wakeml.physics.speckle.speckled_intensity``) and the median filter are chains of
-tens of elementwise passes over the grid; run one pass at a time each reads and writes the
-whole grid again, and memory traffic, not arithmetic, sets their cost. Inductor
+tens of elementwise passes over the grid; run one pass at a time, each reads and
+writes the whole grid again, and memory traffic, not arithmetic, sets their cost. Inductor
 fuses each chain into one vectorised C++ loop. Its compiled code is cached on disk
 (``TORCHINDUCTOR_CACHE_DIR``, by default under the temporary directory), so a
 process pays the compilation once (seconds) and later processes, DataLoader workers
