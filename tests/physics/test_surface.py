@@ -89,6 +89,22 @@ def test_hermitian_part_gives_the_same_real_field():
     )
 
 
+@pytest.mark.parametrize(
+    ("shape", "dtype", "tolerance"),
+    [
+        ((2, 32, 32), torch.complex128, 1e-14),
+        ((1, 33, 33), torch.complex128, 1e-14),
+        ((1, 64, 64), torch.complex64, 1e-6),
+    ],
+)
+def test_real_field_is_the_real_part_of_the_inverse_transform(shape, dtype, tolerance):
+    z = torch.randn(shape, dtype=dtype, generator=torch.Generator().manual_seed(3))
+    field = surface.real_field(z, surface.mirror(z).conj())
+    expected = torch.fft.ifft2(z, norm="forward").real
+    assert field.shape == expected.shape and field.dtype == expected.dtype and field.is_contiguous()
+    assert (field - expected).abs().max() <= tolerance * expected.abs().max()
+
+
 @pytest.mark.parametrize("wind_dir", [0.0, 135.0, 270.0])
 def test_sea_propagates_towards_the_wind(wind_dir):
     # Under a crest the orbital velocity points along the propagation: <zeta u_wind> > 0.

@@ -99,10 +99,10 @@ class SeaSynthesis:
             ]
         normals = (draws[0][None] if len(draws) == 1 else torch.stack(draws)).to(self.dtype)
         amplitudes = surface.scaled_complex_gaussian(normals, half_scale)
-        # Resolved once here, not again by each pair's product.
+        # Resolved once here, not again by each pair's product or the elevation's transform.
         mirrored_conj = (
             surface.mirror(amplitudes).conj_physical_()
-            if any(len(p) == 2 for p in self.field_pairs)
+            if any(len(p) == 2 for p in self.field_pairs) or "elevation" in fields
             else None
         )
         out: dict[str, Tensor] = {}
@@ -110,7 +110,8 @@ class SeaSynthesis:
             if not set(pair) <= set(fields):
                 continue
             if pair == ("elevation",):
-                out["elevation"] = torch.fft.ifft2(amplitudes, norm="forward").real
+                assert mirrored_conj is not None
+                out["elevation"] = surface.real_field(amplitudes, mirrored_conj)
                 continue
             if len(pair) == 1:
                 transfer = stack([self._transfer(pair[0], s.incidence) for s in scenes])
