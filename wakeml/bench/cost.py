@@ -2,8 +2,9 @@
 
 Every figure comes from one run on one machine, which the report names. The
 FFT floor is the bare torch FFT work the same scene needs on the same grid
-(its paired inverse transforms, the forward transform of the intensity and
-the inverse transform onto the output grid), timed alone. Beside it: the wake
+(its paired inverse transforms and the elevation's real one, the forward
+transform of the intensity and the inverse transform onto the output grid),
+timed alone. Beside it: the wake
 solvers, a scene with a cached wake, and each installed denoiser.
 """
 
@@ -24,6 +25,7 @@ from wakeml.errors import ParameterError
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
 from wakeml.simulator import FIDELITY_PRESETS, SarSimulator, SimConfig
+from wakeml.simulator.sea import field_pairs
 from wakeml.simulator.wake import IntegralWakeSolver, RotatedWakeSolver, scene_offsets, ship_frame
 
 Rows = list[dict[str, Any]]
@@ -33,18 +35,27 @@ FIGURE_ONE_SHIP = {"ship": "passenger_i", "ship_speed": 8.0, "heading": 45.0}
 
 
 def fft_floor_work(simulator: SarSimulator) -> Callable[[], None]:
-    """The FFTs one all-layer scene needs, on the simulator's grid and dtype, as a call to time."""
+    """The FFTs one all-layer scene needs, on the simulator's grid and dtype, as a call to time:
+    a complex inverse FFT per pair of sea fields, a real one for the elevation, and the
+    impulse response's forward transform (its columns past the output's band dropped
+    between the axes) and inverse one."""
     n, m = simulator.config.resolved_grid_size, simulator.config.output_size
     complex_dtype = torch.complex128 if simulator.dtype == torch.float64 else torch.complex64
     spectra = torch.randn(1, n, n, dtype=complex_dtype)
     field = torch.randn(1, n, n, dtype=simulator.dtype)
     half = torch.randn(1, m, m // 2 + 1, dtype=complex_dtype)
-    pairs = len(simulator.plan().sea_fields) // 2 + len(simulator.plan().sea_fields) % 2
+    sea_half = torch.randn(1, n, n // 2 + 1, dtype=complex_dtype)
+    wanted = set(simulator.plan().sea_fields)
+    synthesised = [p for p in field_pairs(simulator.config.radar) if set(p) <= wanted]
+    complex_transforms = sum(p != ("elevation",) for p in synthesised)
+    real_transforms = len(synthesised) - complex_transforms
 
     def work() -> None:
-        for _ in range(pairs):
+        for _ in range(complex_transforms):
             torch.fft.ifft2(spectra, norm="forward")
-        torch.fft.rfft2(field)
+        for _ in range(real_transforms):
+            torch.fft.irfft2(sea_half, s=(n, n), norm="forward")
+        torch.fft.fft(torch.fft.rfft(field, dim=-1)[..., : m // 2 + 1], dim=-2)
         torch.fft.irfft2(half, s=(m, m))
 
     return work
