@@ -37,8 +37,7 @@ FIGURE_ONE_SHIP = {"ship": "passenger_i", "ship_speed": 8.0, "heading": 45.0}
 def fft_floor_work(simulator: SarSimulator) -> Callable[[], None]:
     """The FFTs one all-layer scene needs, on the simulator's grid and dtype, as a call to time:
     a complex inverse FFT per pair of sea fields, a real one for the elevation, and the
-    impulse response's forward transform (its columns past the output's band dropped
-    between the axes) and inverse one."""
+    impulse response's forward and inverse transforms."""
     n, m = simulator.config.resolved_grid_size, simulator.config.output_size
     complex_dtype = torch.complex128 if simulator.dtype == torch.float64 else torch.complex64
     spectra = torch.randn(1, n, n, dtype=complex_dtype)
@@ -55,7 +54,7 @@ def fft_floor_work(simulator: SarSimulator) -> Callable[[], None]:
             torch.fft.ifft2(spectra, norm="forward")
         for _ in range(real_transforms):
             torch.fft.irfft2(sea_half, s=(n, n), norm="forward")
-        torch.fft.fft(torch.fft.rfft(field, dim=-1)[..., : m // 2 + 1], dim=-2)
+        torch.fft.rfft2(field)
         torch.fft.irfft2(half, s=(m, m))
 
     return work

@@ -86,21 +86,18 @@ def resolve_and_resample(
     n = intensity.shape[-1]
     if out_size > n:
         raise ValueError(f"output size {out_size} exceeds the internal grid {n}")
+    spectrum = torch.fft.rfft2(intensity)
     weights = _band_weights(
         n, out_size, spacing, resolution_az, resolution_rg, intensity.dtype, str(intensity.device)
     )
-    # rfft2 by axes, the columns past the output's band dropped between them: the second
-    # axis's transforms then run over those columns only (at 512 -> 294, 0.32 against
-    # 0.43 ms here; the same numbers, as rfft2 takes the axes one by one too).
-    columns = weights.shape[-1]
-    spectrum = torch.fft.fft(torch.fft.rfft(intensity, dim=-1)[..., :columns], dim=-2)
     # The output's band is the spectrum's first rows and its last ones (fftfreq order): each
     # block is weighed straight into place, one pass where a gather per axis and a product were three.
     positive = (out_size + 1) // 2
     negative = out_size - positive
-    cropped = spectrum.new_empty((*spectrum.shape[:-2], out_size, columns))
-    torch.mul(spectrum[..., :positive, :], weights[:positive], out=cropped[..., :positive, :])
-    torch.mul(spectrum[..., n - negative :, :], weights[positive:], out=cropped[..., positive:, :])
+    cropped = spectrum.new_empty((*spectrum.shape[:-2], out_size, weights.shape[-1]))
+    columns = slice(0, weights.shape[-1])
+    torch.mul(spectrum[..., :positive, columns], weights[:positive], out=cropped[..., :positive, :])
+    torch.mul(spectrum[..., n - negative :, columns], weights[positive:], out=cropped[..., positive:, :])
     return torch.fft.irfft2(cropped, s=(out_size, out_size))
 
 
