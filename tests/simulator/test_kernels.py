@@ -91,6 +91,29 @@ def test_no_compiled_kernel_falls_back_to_eager_but_at_the_functions_kept_eager(
     assert not unexpected, unexpected
 
 
+@pytest.mark.slow
+def test_a_process_keeps_every_kernel_compiled_across_differently_configured_simulators():
+    # Dynamo keeps one entry per specialisation of a function (the speckle's draws, its dtype,
+    # a static then a dynamic batch size), shared by every simulator of the process; at its
+    # default limit of 8 the fourth configuration below ran the speckle eagerly, silently.
+    torch._dynamo.reset()
+    counters.clear()
+    variants = [
+        {},
+        {"radar": {"thermal_noise": False}},
+        {"speckle": "gamma"},
+        {"noise_grid": "output"},
+        {"speckle": "gamma", "radar": {"thermal_noise": False}},
+        {"precision": "float64"},
+    ]
+    for extra in variants:
+        simulator = SarSimulator({**SMALL_SIM, **extra, "compile": True})
+        simulator.simulate(SCENES[1])
+        simulator.simulate(SCENES)
+    assert counters["frames"]["ok"] == counters["frames"]["total"]
+    assert not counters["unimplemented"], list(counters["unimplemented"])
+
+
 def test_off_returns_the_function_itself():
     def fn(x):
         return x

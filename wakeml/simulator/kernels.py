@@ -29,6 +29,14 @@ import torch
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+RECOMPILE_LIMIT = 64
+"""Entries Dynamo keeps per compiled function, at least (its default is 8). Each simulator's
+configuration adds one or two to a kernel (the speckle's draws, the precision, a static then a
+dynamic batch size), and every simulator of a process shares them; past the limit Dynamo runs
+the function eagerly from then on, with one logged warning. With 8, the fourth speckle setting
+in one process lost its fused speckle (tested). The entries are bounded by the settings'
+structure, not by their values: the draws' parameters are tensors to it."""
+
 _FALLBACK: dict[str, bool] = {"eager": False}
 """Set once compilation has failed in this process: every kernel then runs eagerly."""
 
@@ -66,9 +74,11 @@ def fused(fn: F, enabled: bool) -> F:
 
 @functools.cache
 def _configure_inductor() -> None:
+    import torch._dynamo.config as dynamo_config
     import torch._inductor.config as inductor_config
 
     inductor_config.compile_threads = 1
+    dynamo_config.recompile_limit = max(dynamo_config.recompile_limit, RECOMPILE_LIMIT)
     # Inductor imports torch's C++-extension helper, which warns on every CPU-only machine
     # that it found no CUDA runtime: true and irrelevant to CPU kernels.
     logging.getLogger("torch.utils.cpp_extension").setLevel(logging.ERROR)
