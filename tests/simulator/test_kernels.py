@@ -110,8 +110,24 @@ def test_a_process_keeps_every_kernel_compiled_across_differently_configured_sim
         simulator = SarSimulator({**SMALL_SIM, **extra, "compile": True})
         simulator.simulate(SCENES[1])
         simulator.simulate(SCENES)
+    assert counters["frames"]["total"] > 0
     assert counters["frames"]["ok"] == counters["frames"]["total"]
     assert not counters["unimplemented"], list(counters["unimplemented"])
+
+
+def test_the_kernels_keep_more_compiled_entries_than_dynamos_default(monkeypatch):
+    taken = {}
+
+    def recording(fn, **kwargs):
+        taken.update(kwargs)
+        return fn
+
+    monkeypatch.setattr(torch, "compile", recording)
+    kernels.fused(lambda x: x, True)
+    if kernels._COMPILE_TAKES_LIMIT:
+        assert taken["recompile_limit"] == kernels.RECOMPILE_LIMIT > 8
+    else:
+        assert torch._dynamo.config.recompile_limit >= kernels.RECOMPILE_LIMIT
 
 
 def test_off_returns_the_function_itself():

@@ -36,8 +36,8 @@ FIGURE_ONE_SHIP = {"ship": "passenger_i", "ship_speed": 8.0, "heading": 45.0}
 
 def fft_floor_work(simulator: SarSimulator) -> Callable[[], None]:
     """The FFTs one all-layer scene needs, on the simulator's grid and dtype, as a call to time:
-    a complex inverse FFT per pair of sea fields, a real one for the elevation, and the
-    impulse response's forward and inverse transforms."""
+    a complex inverse FFT per pair of sea fields (or lone field other than the elevation), a
+    real one for the elevation, and the impulse response's forward and inverse transforms."""
     n, m = simulator.config.resolved_grid_size, simulator.config.output_size
     complex_dtype = torch.complex128 if simulator.dtype == torch.float64 else torch.complex64
     spectra = torch.randn(1, n, n, dtype=complex_dtype)

@@ -127,8 +127,9 @@ def real_field(amplitudes: Tensor, mirrored_conj: Tensor) -> Tensor:
 
     The real part is the transform of the Hermitian part (Z + conj Z(-k)) / 2, whose
     half-spectrum a real inverse FFT takes: half the work of the complex transform, and a
-    contiguous result (at 512^2 in complex64, 0.79 against 1.56 ms here). Equal to
-    ``ifft2(Z).real`` to float rounding (tested).
+    contiguous result (at 512^2 in complex64 on one thread of an AMD EPYC of x86 family 26,
+    0.79 against 1.56 ms, the half-spectrum's sum included). Equal to ``ifft2(Z).real`` to
+    float rounding (tested).
 
     Args:
         amplitudes: complex (..., n, n) spectrum in fftfreq order, ``norm="forward"`` scaling.

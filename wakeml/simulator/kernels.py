@@ -20,6 +20,7 @@ deadlocks the child (seen here with one worker); compiling serially costs second
 """
 
 import functools
+import inspect
 import logging
 import warnings
 from collections.abc import Callable
@@ -30,12 +31,16 @@ import torch
 F = TypeVar("F", bound=Callable[..., Any])
 
 RECOMPILE_LIMIT = 64
-"""Entries Dynamo keeps per compiled function, at least (its default is 8). Each simulator's
-configuration adds one or two to a kernel (the speckle's draws, the precision, a static then a
-dynamic batch size), and every simulator of a process shares them; past the limit Dynamo runs
-the function eagerly from then on, with one logged warning. With 8, the fourth speckle setting
-in one process lost its fused speckle (tested). The entries are bounded by the settings'
-structure, not by their values: the draws' parameters are tensors to it."""
+"""Entries Dynamo keeps per kernel (its default is 8). Each simulator's configuration adds one or
+two to a kernel (the speckle's draws, the precision, a static then a dynamic batch size), and
+every simulator of a process shares them; past the limit Dynamo compiles no more of them, and
+the calls that match none of its entries run eagerly from then on, with one logged warning.
+At 8, the fourth speckle setting in one process lost its fused speckle (tested). The entries are
+bounded by the settings' structure, not by their values: the draws' parameters are tensors to it.
+Set on the kernels' own ``torch.compile`` where torch takes it there (2.14 does), so other code
+compiled in the process keeps its own limit; else on Dynamo's global setting, only ever raised."""
+
+_COMPILE_TAKES_LIMIT = "recompile_limit" in inspect.signature(torch.compile).parameters
 
 _FALLBACK: dict[str, bool] = {"eager": False}
 """Set once compilation has failed in this process: every kernel then runs eagerly."""
@@ -51,7 +56,8 @@ def fused(fn: F, enabled: bool) -> F:
     if not enabled:
         return fn
     _configure_inductor()
-    compiled = torch.compile(fn, dynamic=None)
+    limit = {"recompile_limit": RECOMPILE_LIMIT} if _COMPILE_TAKES_LIMIT else {}
+    compiled = torch.compile(fn, dynamic=None, **limit)
 
     @functools.wraps(fn)
     def run(*args: Any, **kwargs: Any) -> Any:
@@ -78,7 +84,8 @@ def _configure_inductor() -> None:
     import torch._inductor.config as inductor_config
 
     inductor_config.compile_threads = 1
-    dynamo_config.recompile_limit = max(dynamo_config.recompile_limit, RECOMPILE_LIMIT)
+    if not _COMPILE_TAKES_LIMIT:
+        dynamo_config.recompile_limit = max(dynamo_config.recompile_limit, RECOMPILE_LIMIT)
     # Inductor imports torch's C++-extension helper, which warns on every CPU-only machine
     # that it found no CUDA runtime: true and irrelevant to CPU kernels.
     logging.getLogger("torch.utils.cpp_extension").setLevel(logging.ERROR)

@@ -99,23 +99,22 @@ class SeaSynthesis:
             ]
         normals = (draws[0][None] if len(draws) == 1 else torch.stack(draws)).to(self.dtype)
         amplitudes = surface.scaled_complex_gaussian(normals, half_scale)
-        # Resolved once here, not again by each pair's product or the elevation's transform.
+        requested = [pair for pair in self.field_pairs if set(pair) <= set(fields)]
+        # conj(Z(-k)), resolved once here for every pair's product and the elevation's transform.
         mirrored_conj = (
             surface.mirror(amplitudes).conj_physical_()
-            if any(len(p) == 2 for p in self.field_pairs) or "elevation" in fields
+            if any(len(pair) == 2 or pair == ("elevation",) for pair in requested)
             else None
         )
         out: dict[str, Tensor] = {}
-        for pair in self.field_pairs:
-            if not set(pair) <= set(fields):
-                continue
-            if pair == ("elevation",):
-                assert mirrored_conj is not None
-                out["elevation"] = surface.real_field(amplitudes, mirrored_conj)
-                continue
-            if len(pair) == 1:
+        for pair in requested:
+            if len(pair) == 1 and pair != ("elevation",):
                 transfer = stack([self._transfer(pair[0], s.incidence) for s in scenes])
                 out[pair[0]] = torch.fft.ifft2(amplitudes * transfer, norm="forward").real
+                continue
+            assert mirrored_conj is not None
+            if pair == ("elevation",):
+                out["elevation"] = surface.real_field(amplitudes, mirrored_conj)
                 continue
             parts = [self._pair_transfer(pair, s.incidence) for s in scenes]
             pair_transfer = (stack([p for p, _ in parts]), stack([q for _, q in parts]))
