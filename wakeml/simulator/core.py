@@ -10,7 +10,7 @@ import math
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import wait
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,6 +49,7 @@ from wakeml.simulator.memory import reuse_freed_memory
 from wakeml.simulator.plan import Plan
 from wakeml.simulator.sea import SeaSynthesis, add_wake
 from wakeml.simulator.ship import ShipEcho, bragg_damping, capped_wake
+from wakeml.simulator.threads import simulation_pool
 from wakeml.simulator.wake import WakeGrid, WakeSolver, solver_of
 
 
@@ -280,8 +281,11 @@ class SarSimulator:
             return self._simulate_batch(SceneBatch.of(part, self.dtype, self.device), outputs)
 
         try:
-            with ThreadPoolExecutor(max_workers=threads, thread_name_prefix="wakeml-simulate") as pool:
-                done = list(pool.map(run, parts))
+            # The process's threads, not new ones per call (``wakeml.simulator.threads``: a fork
+            # right after threads exit can hang the child); every part ends before this returns.
+            pending = [simulation_pool(MAX_BATCH_THREADS).submit(run, part) for part in parts]
+            wait(pending)
+            done = [future.result() for future in pending]
         finally:
             torch.set_num_threads(previous)
         timings = before
