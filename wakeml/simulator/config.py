@@ -264,7 +264,8 @@ class SimConfig:
         compile: fuse the per-pixel work of the facet NRCS, velocity bunching, the speckle
             and thermal noise and the median filter with ``torch.compile``
             (``wakeml.simulator.kernels``): a few seconds of compilation once per process
-            (cached on disk across processes), then several times quicker. Off, every stage runs eagerly; the two agree to float rounding.
+            (cached on disk across processes), then several times quicker. Off, every stage
+            runs eagerly; the two agree to float rounding.
         reuse_memory: keep freed memory in the process's heap for reuse rather than return it
             to the system (``wakeml.simulator.memory``; glibc only, process-wide): a scene's
             large temporaries then no longer fault their pages in anew, about 0.8 times the

@@ -15,8 +15,9 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 _LOCK = threading.Lock()
-_POOL: dict[str, object] = {}
-"""The pool (``"executor"``) and the process that made it (``"pid"``)."""
+_pool: ThreadPoolExecutor | None = None
+_owner: int | None = None
+"""The process whose pool ``_pool`` is: a forked child's copy is its parent's."""
 
 
 def simulation_pool(width: int) -> ThreadPoolExecutor:
@@ -29,9 +30,9 @@ def simulation_pool(width: int) -> ThreadPoolExecutor:
     Args:
         width: the most threads one call runs in (``MAX_BATCH_THREADS``).
     """
+    global _pool, _owner
     with _LOCK:
-        executor = _POOL.get("executor")
-        if _POOL.get("pid") != os.getpid() or not isinstance(executor, ThreadPoolExecutor):
-            executor = ThreadPoolExecutor(max_workers=width, thread_name_prefix="wakeml-simulate")
-            _POOL.update(executor=executor, pid=os.getpid())
-        return executor
+        if _pool is None or _owner != os.getpid():
+            _pool = ThreadPoolExecutor(max_workers=width, thread_name_prefix="wakeml-simulate")
+            _owner = os.getpid()
+        return _pool
