@@ -116,6 +116,9 @@ class _Recorder(L.LightningModule):
         self.seen.append(float(images.double().sum()))
         return self.layer(images.mean().reshape(1, 1)).sum()
 
+    def validation_step(self, batch, batch_idx):
+        """None: the data module brings a validation split, which these tests do not run."""
+
     def configure_optimizers(self):
         return torch.optim.SGD(self.parameters(), lr=0.0)
 
@@ -125,6 +128,7 @@ def _trainer(root, steps: int) -> L.Trainer:
         max_steps=steps,
         limit_val_batches=0,
         logger=False,
+        enable_checkpointing=False,  # the test saves the one checkpoint it resumes from
         enable_progress_bar=False,
         enable_model_summary=False,
         default_root_dir=root,
