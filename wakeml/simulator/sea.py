@@ -102,13 +102,11 @@ class SeaSynthesis:
         requested = [pair for pair in self.field_pairs if set(pair) <= set(fields)]
         # conj(Z(-k)), resolved once here for every pair's product and the elevation's transform.
         mirrored_conj = (
-            surface.mirror(amplitudes).conj_physical_()
-            if any(len(pair) == 2 or pair == ("elevation",) for pair in requested)
-            else None
+            surface.mirror(amplitudes).conj_physical_() if any(map(_uses_mirror, requested)) else None
         )
         out: dict[str, Tensor] = {}
         for pair in requested:
-            if len(pair) == 1 and pair != ("elevation",):
+            if not _uses_mirror(pair):
                 transfer = stack([self._transfer(pair[0], s.incidence) for s in scenes])
                 out[pair[0]] = torch.fft.ifft2(amplitudes * transfer, norm="forward").real
                 continue
@@ -162,6 +160,12 @@ class SeaSynthesis:
             return surface.amplitude_scale(psi, grid.dk)
 
         return self.cache.get(("spectrum", scene.wind_speed, scene.wind_dir), build)
+
+
+def _uses_mirror(pair: tuple[str, ...]) -> bool:
+    """Whether a synthesis reads conj(Z(-k)): a pair's product, or the elevation's real transform
+    (a lone field other than the elevation takes a complex transform of Z alone)."""
+    return len(pair) == 2 or pair == ("elevation",)
 
 
 def add_wake(sea: dict[str, Tensor], wake: dict[str, Tensor], incidence: Tensor) -> dict[str, Tensor]:
