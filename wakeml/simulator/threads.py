@@ -5,9 +5,10 @@ call and ended after it race a later ``fork``: a thread that has run MKL's FFTs 
 buffers in its exit handlers, under a lock of MKL's memory accounting, after Python has
 already counted it joined. A child forked in that moment (a DataLoader worker, started
 right after a batch simulated in the training process) inherits the lock held, and its first
-new FFT plan spins on it for ever: 7 of 40 forks right after such a batch hung here, none
-with the threads kept, or with 50 ms between the batch and the fork (tested). Threads that
-live as long as the process are idle, not inside MKL, whenever the caller forks.
+new FFT plan spins on it for ever. Here 6 of 30 forks right after such a batch hung in one
+run and 7 of 40 in another; none did with 50 ms between the batch and the fork, nor with the
+threads kept (``tests/simulator/test_threads.py`` forks 20 times). Threads that live as long
+as the process are idle, not inside MKL, whenever the caller forks.
 """
 
 import os
@@ -21,14 +22,15 @@ _owner: int | None = None
 
 
 def simulation_pool(width: int) -> ThreadPoolExecutor:
-    """This process's pool of simulation threads, ``width`` threads at most; its threads start
-    as calls need them and are kept until the process exits.
+    """This process's pool of simulation threads; its threads start as calls need them and are
+    kept until the process exits.
 
     A forked child gets a pool of its own at its first call: the copy it inherited holds no
     threads there.
 
     Args:
-        width: the most threads one call runs in (``MAX_BATCH_THREADS``).
+        width: the most threads the pool holds (``MAX_BATCH_THREADS``, the only caller's); it
+            sizes the pool when one is made, and a later call's is not looked at.
     """
     global _pool, _owner
     with _LOCK:
