@@ -154,7 +154,7 @@ def test_no_module_reads_private_names_of_another_object(name):
     assert _private_reads(name) == []
 
 
-BASE = {"errors", "settings", "seeds", "ships", "scene", "batch", "config", "io", "plugins"}
+BASE = {"errors", "settings", "seeds", "ships", "scene", "batch", "config", "io", "plugins", "native"}
 """The base every package may build on (docs/design.md §2)."""
 LAYERS = {
     "physics": BASE | {"physics"},

@@ -8,6 +8,7 @@ import pytest
 
 from wakeml import LAYERS
 from wakeml.cli import VERBS, main
+from wakeml.physics import median_native
 
 SMALL = ["sim.scene_size_m=240", "sim.grid_size=96", "sim.output_size=57"]
 NPZ_KEYS = {*LAYERS, "grid_spacing_m", "pixel_spacing_m", "params"}
@@ -157,7 +158,9 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
     assert (tmp_path / "data.csv").read_text().startswith("pipeline,")
     text = (tmp_path / "simulator.md").read_text()
     assert "| fast |" in text and "ratio_to_fft" in text and "far_field_error" in text
-    assert "| median | wakeml |" in text and "train streaming" not in text
+    kernel = "C kernel" if median_native.kernel_available() else "tensors: no C kernel built"
+    assert f"| median ({kernel}) | wakeml |" in text and "| median (native: false) | wakeml |" in text
+    assert "train streaming" not in text
     assert (tmp_path / "simulator.csv").read_text().startswith("preset,")
     assert (tmp_path / "wake.csv").read_text().startswith("preset,solver,")
     assert (

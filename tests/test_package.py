@@ -1,4 +1,4 @@
-"""The package as users install it: configs inside the wheel, importable entry points."""
+"""The package as users install it: configs and C sources inside the wheel, importable entry points."""
 
 import subprocess
 import sys
@@ -62,4 +62,5 @@ def test_the_wheel_ships_the_configs(tmp_path):
         "wakeml/configs/simulate.yaml",
         "wakeml/configs/sim/sar.yaml",
         "wakeml/configs/scene/default.yaml",
+        "wakeml/native/median.c",  # the C kernel is built from its source where it runs
     } <= names

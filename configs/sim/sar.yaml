@@ -33,7 +33,7 @@ components:               # by kind (spectra, spreading, speckle, denoisers), th
   k: {looks: null, nu: 10.0}
   frost: {size: 7, damping: 2.0, border: reflect}
   lee: {size: 7, border: reflect}
-  median: {size: 5, border: reflect}
+  median: {size: 5, border: reflect, native: true}   # native: the C kernel where a C compiler built it (wakeml/native)
 radar:                    # null: the platform's value (wakeml/simulator/platforms.py)
   frequency_hz: null
   polarisation: null        # HH | VV

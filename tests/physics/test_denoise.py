@@ -3,6 +3,7 @@ import pytest
 import scipy.ndimage as ndimage
 import torch
 
+from wakeml.errors import ParameterError
 from wakeml.physics import denoise
 from wakeml.physics.speckle import GammaSpeckle
 
@@ -18,6 +19,11 @@ def test_median_equals_scipy(mode, size):
 def test_median_rejects_even_sizes():
     with pytest.raises(ValueError, match="odd"):
         denoise.median_filter(torch.zeros(1, 8, 8), 4)
+
+
+def test_median_native_setting_is_a_flag():
+    with pytest.raises(ParameterError, match=r"native = 'yes' is not one of: true, false"):
+        denoise.Median(native="yes")
 
 
 def _step_image(looks: float = 1.0):

@@ -8,19 +8,21 @@ from wakeml.physics.denoise import median_filter, pad_image
 from wakeml.physics.median import median_plan, run_median_plan
 
 
+@pytest.mark.parametrize("native", [True, False], ids=["c-kernel", "tensors"])
 @pytest.mark.parametrize("size", [1, 3, 5, 7, 9, 11, 15])
-def test_median_equals_scipy_at_every_size(size):
+def test_median_equals_scipy_at_every_size(size, native):
     image = torch.rand(2, 29, 34, generator=torch.Generator().manual_seed(size))
     expected = ndimage.median_filter(image.numpy(), size=(1, size, size), mode="reflect")
-    assert np.array_equal(median_filter(image, size).numpy(), expected)
+    assert np.array_equal(median_filter(image, size, native=native).numpy(), expected)
 
 
+@pytest.mark.parametrize("native", [True, False], ids=["c-kernel", "tensors"])
 @pytest.mark.parametrize("size", [3, 5, 7])
-def test_median_with_many_ties_equals_scipy(size):
+def test_median_with_many_ties_equals_scipy(size, native):
     # Three levels only: most windows hold equal values on both sides of their median.
     image = torch.randint(0, 3, (3, 23, 19), generator=torch.Generator().manual_seed(0)).double()
     expected = ndimage.median_filter(image.numpy(), size=(1, size, size), mode="mirror")
-    assert np.array_equal(median_filter(image, size, "mirror").numpy(), expected)
+    assert np.array_equal(median_filter(image, size, "mirror", native).numpy(), expected)
 
 
 def test_median_of_an_image_smaller_than_its_window():

@@ -56,7 +56,7 @@ def test_the_yaml_lists_the_components_in_the_codes_order():
 def test_component_defaults_are_the_component_classes_own():
     defaults = default_components()
     assert defaults["jonswap"] == {f.name: f.default for f in dataclasses.fields(Jonswap)}
-    assert defaults["median"] == {"size": Median().size, "border": Median().border}
+    assert defaults["median"] == {f.name: f.default for f in dataclasses.fields(Median)}
     assert defaults["pierson_moskowitz"] == {}
     builtins = {
         p.name for kind in plugins.COMPONENT_KINDS for p in plugins.installed(kind) if p.package == "wakeml"

@@ -10,6 +10,7 @@ from wakeml import SarSimulator
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
 from wakeml.physics import speckle
+from wakeml.physics.denoise import Median
 from wakeml.plugins.checks import CheckedImageModel
 from wakeml.plugins.contracts import NoiseStatistics
 from wakeml.simulator import core, kernels
@@ -62,11 +63,14 @@ def test_a_failed_compilation_warns_once_and_runs_eagerly(monkeypatch):
 
 
 @pytest.mark.slow
-def test_the_compiled_median_is_the_eager_one_exactly():
+@pytest.mark.parametrize("native", [True, False], ids=["c-kernel", "tensors"])
+def test_the_compiled_median_is_the_eager_one_exactly(native):
     noisy = torch.rand(2, 40, 40)
-    simulator = SarSimulator({**SMALL_SIM, "compile": True})
+    simulator = SarSimulator({**SMALL_SIM, "compile": True, "components": {"median": {"native": native}}})
     statistics = simulator.speckle.statistics
-    assert torch.equal(simulator._denoise(noisy, statistics), simulator.denoiser(noisy, statistics))
+    tensors = Median(native=False)(noisy, statistics)
+    assert torch.equal(simulator._denoise(noisy, statistics), tensors)
+    assert torch.equal(simulator.denoiser(noisy, statistics), tensors)
 
 
 @pytest.mark.slow

@@ -22,6 +22,7 @@ from wakeml import plugins
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.timing import once_seconds, quickest_interleaved, quickest_seconds
 from wakeml.errors import ParameterError
+from wakeml.physics import median_native
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
 from wakeml.simulator import FIDELITY_PRESETS, SarSimulator, SimConfig
@@ -223,7 +224,9 @@ def bench_wakes(presets: Sequence[str], sim: dict[str, Any], scene: Scene, repea
 def bench_denoisers(sim: dict[str, Any], scene: Scene, repeats: int, names: Sequence[str]) -> Rows:
     """The denoise stage per denoiser on the standard preset, and what resolving it by name costs.
 
-    Components are resolved once, when a simulator is built, never per scene or pixel.
+    Components are resolved once, when a simulator is built, never per scene or pixel. The
+    median is timed twice, side by side in the same rounds: with its C kernel (where this
+    machine built it, ``wakeml.native``) and with ``native: false``, its tensor operations.
     """
     rows = []
     for name in names:
@@ -232,24 +235,40 @@ def bench_denoisers(sim: dict[str, Any], scene: Scene, repeats: int, names: Sequ
         except ParameterError:
             continue  # not installed here (e.g. the wakeml-bm3d plugin)
         lookup = quickest_seconds(lambda n=name: plugins.build("denoiser", n), 50)
-        simulator = SarSimulator({**sim, "fidelity": "standard", "denoiser": name})
-        seeds = iter(range(10**9))
-        stage: list[float] = []
+        package = plugins.resolve("denoiser", name).package
+        variants = {name: {}}
+        if name == "median":
+            kernel = "C kernel" if median_native.kernel_available() else "tensors: no C kernel built"
+            variants = {f"median ({kernel})": {}, "median (native: false)": {"native": False}}
+        stages: dict[str, list[float]] = {label: [] for label in variants}
+        timed = {}
+        for label, params in variants.items():
+            components = {
+                **sim.get("components", {}),
+                name: {**sim.get("components", {}).get(name, {}), **params},
+            }
+            simulator = SarSimulator(
+                {**sim, "fidelity": "standard", "denoiser": name, "components": components}
+            )
+            seeds = iter(range(10**9))
 
-        def one(simulator: SarSimulator = simulator, stage: list[float] = stage, seeds: Any = seeds) -> None:
-            simulator.simulate(dataclasses.replace(scene, seed=next(seeds)), outputs=["denoised"])
-            stage.append(simulator.timings["denoise"])
+            def one(
+                simulator: SarSimulator = simulator, stage: list[float] = stages[label], seeds: Any = seeds
+            ) -> None:
+                simulator.simulate(dataclasses.replace(scene, seed=next(seeds)), outputs=["denoised"])
+                stage.append(simulator.timings["denoise"])
 
-        heavy = plugins.resolve("denoiser", name).package != plugins.OWN_PACKAGE
-        quickest_seconds(one, 2 if heavy else repeats)
-        rows.append(
+            timed[label] = one
+        quickest_interleaved(timed, 2 if package != plugins.OWN_PACKAGE else repeats)
+        rows += [
             {
-                "denoiser": name,
-                "package": plugins.resolve("denoiser", name).package,
+                "denoiser": label,
+                "package": package,
                 "denoise_ms_per_scene": min(stage) * 1e3,
                 "resolve_and_build_us": lookup * 1e6,
             }
-        )
+            for label, stage in stages.items()
+        ]
     return rows
 
 
@@ -303,7 +322,9 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -
         lines += ["", "Denoisers (standard preset, one 227 x 227 scene):", "", *rows_markdown(denoisers)]
         lines += [
             "",
-            "denoise_ms_per_scene: the denoise stage, the quickest of the repeats; resolve_and_build_us: looking the "
+            "denoise_ms_per_scene: the denoise stage (the filter and the resize to the output), the quickest of the "
+            "repeats; the median's two rows timed in turn, its C kernel and its tensor operations (native: false); "
+            "resolve_and_build_us: looking the "
             "component up by name in the registry and building it, which happens once per simulator.",
         ]
     return lines

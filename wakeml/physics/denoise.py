@@ -14,8 +14,10 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from wakeml.errors import ParameterError, check_choice, check_range
+from wakeml.physics import median_native
 from wakeml.physics.median import median_of_padded
 from wakeml.plugins.contracts import NoiseStatistics
+from wakeml.settings import flag
 
 BorderMode = Literal["reflect", "mirror", "nearest", "wrap", "constant"]
 
@@ -62,15 +64,21 @@ def _check_size(size: int) -> int:
     return size // 2
 
 
-def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect") -> Tensor:
+def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect", native: bool = True) -> Tensor:
     """size x size median (D0); equals ``scipy.ndimage.median_filter(size=size, mode=mode)``.
 
     Runs a network of elementwise minima and maxima whose column sorts and
-    merges are shared by neighbouring windows (``wakeml.physics.median``).
+    merges are shared by neighbouring windows (``wakeml.physics.median``): in C, a block
+    of rows at a time, on float32 and float64 CPU images where the C kernel could be built
+    (``wakeml.physics.median_native``), else as tensor operations; both give the same values.
+    ``native=False`` runs the tensor operations everywhere.
     """
     radius = _check_size(size)
     height, width = image.shape[-2:]
-    return median_of_padded(pad_image(image, radius, mode), size, height, width)
+    padded = pad_image(image, radius, mode)
+    if native and median_native.applies(padded):
+        return median_native.native_median(padded, size, height, width)
+    return median_of_padded(padded, size, height, width)
 
 
 def local_mean_and_variance(image: Tensor, size: int, mode: BorderMode = "reflect") -> tuple[Tensor, Tensor]:
@@ -125,16 +133,25 @@ def _check_window(size: int, border: str) -> None:
 
 @dataclass(frozen=True)
 class Median:
-    """The seed's 5 x 5 median filter (D0)."""
+    """The seed's 5 x 5 median filter (D0).
+
+    Attributes:
+        size: the window's side [pixels], odd.
+        border: how the image is extended past its edges (scipy's mode names).
+        native: run the C kernel where it could be built (``wakeml.native``); False runs
+            tensor operations everywhere. Both give the same values.
+    """
 
     size: int = 5
     border: BorderMode = "reflect"
+    native: bool = True
 
     def __post_init__(self) -> None:
         _check_window(self.size, self.border)
+        flag("native", self.native)
 
     def __call__(self, noisy: Tensor, noise: NoiseStatistics) -> Tensor:
-        return median_filter(noisy, self.size, self.border)
+        return median_filter(noisy, self.size, self.border, self.native)
 
 
 @dataclass(frozen=True)
