@@ -38,9 +38,14 @@ def test_median_keeps_leading_dims():
 
 
 def test_shared_column_sorts_need_far_fewer_passes_than_a_network_per_window():
-    # A pruned odd-even network over each 5 x 5 window's 25 values makes 157 comparisons,
-    # 314 passes; sharing the column sorts and merges between windows leaves under a third.
-    assert median_plan(5).operations <= 100
+    # Batcher's network over each 5 x 5 window's 25 values, pruned to the middle one, makes
+    # 101 comparisons, 202 passes; sharing the column sorts and merges between windows leaves
+    # under half.
+    builder = median._Builder()
+    window = builder.sort([builder.add("rows", i, 0, 0) for i in range(25)])
+    needed = builder.needed(int(window[12]))
+    assert sum(builder.nodes[node][0] in ("min", "max") for node in needed) == 202
+    assert median_plan(5).operations == 90
     assert median_plan(3).operations <= 26
 
 

@@ -14,8 +14,9 @@ on; the last two groups meet in the closed form
 
 when that needs fewer operations than a merge. The plan is a list of
 elementwise minimum and maximum operations, built once per window size; at
-5 x 5 it holds 90 operations where a pruned network over the window's 25
-values holds 314.
+5 x 5 it holds 90 operations where Batcher's network over the window's 25
+values, pruned to the middle one, holds 202. ``wakeml.physics.median_native``
+runs the same plan in C, a block of rows at a time.
 """
 
 import functools
