@@ -89,3 +89,15 @@ def test_an_unwritable_cache_falls_back_to_the_temporary_directory(monkeypatch, 
     monkeypatch.setattr(native.tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
     path = native.build("median", locked)
     assert path.parent.parent == tmp_path / "tmp" and path.exists()
+
+
+def test_a_user_without_a_home_directory_builds_in_the_temporary_directory(monkeypatch, tmp_path):
+    monkeypatch.delenv("WAKEML_NATIVE_CACHE", raising=False)
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+
+    def no_home():
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.setattr(native.Path, "home", staticmethod(no_home))
+    monkeypatch.setattr(native.tempfile, "gettempdir", lambda: str(tmp_path))
+    assert native.cache_dir().parent == tmp_path

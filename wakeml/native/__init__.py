@@ -53,8 +53,21 @@ def cache_dir() -> Path:
     chosen = os.environ.get("WAKEML_NATIVE_CACHE")
     if chosen:
         return Path(chosen)
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    base = os.environ.get("XDG_CACHE_HOME")
+    if not base:
+        try:
+            base = str(Path.home() / ".cache")
+        except RuntimeError:  # no home directory known for this user
+            return _temporary_cache()
     return Path(base) / "wakeml" / "native"
+
+
+def _temporary_cache() -> Path:
+    try:
+        user = getpass.getuser()
+    except (KeyError, OSError):  # a user id with no name (some containers)
+        user = str(os.getuid()) if hasattr(os, "getuid") else "user"
+    return Path(tempfile.gettempdir()) / f"wakeml-native-{user}"
 
 
 def compiler() -> str | None:
@@ -167,7 +180,7 @@ def _takes_native_arch(cc: str) -> bool:
 
 
 def _writable(folder: Path) -> Path:
-    for candidate in (folder, Path(tempfile.gettempdir()) / f"wakeml-native-{getpass.getuser()}"):
+    for candidate in (folder, _temporary_cache()):
         try:
             candidate.mkdir(parents=True, exist_ok=True)
         except OSError:
