@@ -86,6 +86,7 @@ def test_an_unwritable_cache_falls_back_to_the_temporary_directory(monkeypatch, 
     monkeypatch.setattr(
         native.os, "access", lambda path, mode: Path(path) != locked and real_access(path, mode)
     )
+    (tmp_path / "tmp").mkdir()
     monkeypatch.setattr(native.tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
     path = native.build("median", locked)
     assert path.parent.parent == tmp_path / "tmp" and path.exists()
@@ -101,3 +102,38 @@ def test_a_user_without_a_home_directory_builds_in_the_temporary_directory(monke
     monkeypatch.setattr(native.Path, "home", staticmethod(no_home))
     monkeypatch.setattr(native.tempfile, "gettempdir", lambda: str(tmp_path))
     assert native.cache_dir().parent == tmp_path
+
+
+@needs_compiler
+def test_a_temporary_folder_anyone_can_write_is_not_used(monkeypatch, tmp_path):
+    # Another user could have made it first and planted a library under the expected name.
+    shared = tmp_path / "wakeml-native-someone"
+    shared.mkdir()
+    shared.chmod(0o777)
+    monkeypatch.setattr(native, "_temporary_cache", lambda: shared)
+    monkeypatch.setenv("CC", native.compiler())  # found before os.access answers no to everything
+    monkeypatch.setattr(native.os, "access", lambda path, mode: False)  # the cache cannot be written
+    with pytest.raises(native.BuildError, match="not a folder of this user's alone"):
+        native.build("median", tmp_path / "unwritable")
+    shared.chmod(0o700)
+    assert native.build("median", tmp_path / "unwritable").parent == shared
+
+
+@needs_compiler
+def test_a_damaged_library_in_the_cache_is_built_again(cache):
+    path = native.build("median")
+    path.write_bytes(b"not a shared library")
+    library = native.library("median")
+    assert library is not None and library.wakeml_median_plan_f64
+    assert path.read_bytes()[:4] == b"\x7fELF"
+
+
+def test_a_compiler_that_hangs_is_a_build_error(cache, monkeypatch, tmp_path):
+    slow = tmp_path / "slow-cc"
+    slow.write_text('#!/bin/sh\ncase "$*" in *-o*) sleep 5;; esac\necho "slow cc 1.0"\n')
+    slow.chmod(0o755)
+    monkeypatch.setenv("CC", str(slow))
+    monkeypatch.setattr(native, "COMPILE_TIMEOUT_S", 0.3)
+    with pytest.raises(native.BuildError, match=r"took over 0\.3 s"):
+        native.build("median")
+    assert not any(cache.iterdir())

@@ -18,6 +18,16 @@ if native.compiler() is None or not native.enabled():
     )
 
 
+@pytest.fixture
+def c_only(monkeypatch):
+    """The C kernel must filter: its fallback to the tensor plan fails the test."""
+
+    def refuse(*args):
+        raise AssertionError("the tensor plan ran in place of the C kernel")
+
+    monkeypatch.setattr(median_native, "run_median_plan", refuse)
+
+
 def _both(image: torch.Tensor, size: int, mode: str = "reflect") -> tuple[torch.Tensor, torch.Tensor]:
     padded = pad_image(image, size // 2, mode)
     height, width = image.shape[-2:]
@@ -33,6 +43,8 @@ def test_the_kernel_builds_where_a_compiler_is_found():
     assert not median_native.applies(torch.zeros(1, 9, 9, dtype=torch.float16))
     assert not median_native.applies(torch.zeros(1, 9, 9, dtype=torch.int32))
     assert not median_native.applies(torch.zeros(1, 9, 9, requires_grad=True))
+    with torch.no_grad():
+        assert median_native.applies(torch.zeros(1, 9, 9, requires_grad=True))
 
 
 def test_an_image_that_needs_a_gradient_gets_one_from_the_tensor_plan():
@@ -48,7 +60,7 @@ def test_an_image_that_needs_a_gradient_gets_one_from_the_tensor_plan():
     [(1, 29, 34), (2, 3, 17, 16), (1, 3, 4), (1, 1, 1), (3, 8, 8), (1, 9, 300), (1, 61, 23)],
     ids=lambda shape: "x".join(map(str, shape)),
 )
-def test_c_kernel_equals_the_tensor_plan_exactly(dtype, size, shape):
+def test_c_kernel_equals_the_tensor_plan_exactly(dtype, size, shape, c_only):
     # Heights below, at and off a multiple of the block's rows, batches of any rank.
     image = torch.rand(shape, generator=torch.Generator().manual_seed(size), dtype=dtype)
     c_kernel, tensors = _both(image, size)
@@ -57,7 +69,7 @@ def test_c_kernel_equals_the_tensor_plan_exactly(dtype, size, shape):
 
 
 @pytest.mark.parametrize("mode", ["reflect", "mirror", "nearest", "wrap", "constant"])
-def test_c_kernel_with_ties_and_infinities_equals_scipy(mode):
+def test_c_kernel_with_ties_and_infinities_equals_scipy(mode, c_only):
     image = torch.randint(0, 3, (2, 40, 37), generator=torch.Generator().manual_seed(4)).float()
     image[0, 10:14, 5] = float("inf")
     image[1, 30, 20:26] = -float("inf")
@@ -80,7 +92,31 @@ def test_a_badly_padded_image_is_refused_before_the_kernel_reads_it():
         median_native.native_median(torch.zeros(1, 10, 10), 5, 10, 10)
 
 
-def test_a_non_contiguous_image_is_read_as_its_values():
+@pytest.mark.parametrize("size", [0, 4, -3])
+def test_a_window_that_is_not_a_positive_odd_size_is_refused(size):
+    # A plan for an even window reads one column past the padding it is given.
+    with pytest.raises(ValueError, match=f"positive odd number of pixels, got size = {size}"):
+        median_native.native_median(torch.zeros(1, 13, 13), size, 10, 10)
+
+
+def test_a_one_pixel_window_returns_its_own_copy_on_every_path():
+    image = torch.rand(2, 6, 7, generator=torch.Generator().manual_seed(2))
+    with_nan = image.clone()
+    with_nan[0, 1, 1] = float("nan")
+    for padded in (image, with_nan, torch.zeros(0, 6, 7), image.half()):
+        out = median_native.native_median(padded, 1, 6, 7)
+        assert torch.equal(out.nan_to_num(-1.0), padded.nan_to_num(-1.0))
+        assert out.untyped_storage().data_ptr() != padded.untyped_storage().data_ptr() or padded.numel() == 0
+
+
+def test_one_thread_filters_narrower_and_wider_images_in_turn(c_only):
+    for width in (40, 300, 17, 301, 40):
+        image = torch.rand(1, 23, width, generator=torch.Generator().manual_seed(width))
+        c_kernel, tensors = _both(image, 5)
+        assert torch.equal(c_kernel, tensors), width
+
+
+def test_a_non_contiguous_image_is_read_as_its_values(c_only):
     image = torch.rand(40, 30, generator=torch.Generator().manual_seed(6)).T[None]  # columns first
     padded = pad_image(image.contiguous(), 2, "reflect").transpose(-1, -2).contiguous().transpose(-1, -2)
     assert not padded.is_contiguous()
@@ -102,10 +138,28 @@ def test_median_can_be_told_to_run_tensors(monkeypatch):
         Median()(image, noise)
 
 
-def test_compiled_median_calls_the_kernel_inside_one_graph():
+def test_compiled_median_calls_the_kernel_inside_one_graph(c_only):
     image = torch.rand(2, 50, 60, generator=torch.Generator().manual_seed(8))
     compiled = torch.compile(lambda x: median_filter(x, 5), fullgraph=True)  # a graph break fails here
     assert torch.equal(compiled(image), median_filter(image, 5, native=False))
+
+
+def test_a_kernel_that_gets_the_self_test_wrong_is_not_used():
+    def garbage(*args):
+        return 0  # "done", with the output left as allocated
+
+    real = median_native._kernels()[torch.float32]
+
+    def blind(*args):
+        status = real(*args)
+        return 0 if status == 2 else status  # a NaN compared equal to itself (fast math)
+
+    assert (
+        median_native._self_test({torch.float32: garbage})
+        == "gives other values than the tensor plan in float32"
+    )
+    assert median_native._self_test({torch.float32: blind}) == "does not see a NaN"
+    assert median_native._self_test(median_native._kernels()) is None
 
 
 @pytest.mark.parametrize("size", [3, 5, 7, 9])

@@ -3,25 +3,28 @@
 Some per-pixel work is quicker as one loop in C than as tensor operations, compiled or
 not: the median filter's comparator network (``wakeml.physics.median``) keeps its live
 planes in the core's cache only when it runs row block by row block, which neither eager
-torch nor inductor does (docs/simulator.md, "Speed"). Such a kernel is a C file in this
-package, with no dependency but the C library.
+torch nor inductor does (docs/simulator.md, "Speckle and denoising"). Such a kernel is a C
+file in this package, with no dependency but the C library.
 
 ``library(name)`` compiles ``name.c`` once per machine into a shared library and loads it
 with ``ctypes``. The build is keyed by the source, the compiler and its version, the flags
-and the processor (the code is built for the processor it runs on, ``-march=native``), so
-a cache shared by several machines never loads code built for another one. It is written
+and the processor (the code is built for the processor it runs on, ``-march=native``, where
+``/proc/cpuinfo`` names its instruction sets; else for the architecture's baseline), so a
+cache shared by several machines never loads code built for another one. It is written
 to a temporary name and renamed into place, so processes that build at once (DataLoader
 workers) never load a half-written file. A kernel holds no lock and starts no thread, so a
 forked process may call it.
 
-Where no compiler works, or ``WAKEML_NATIVE=0``, ``library`` returns None with one warning
-and the callers run their torch kernels, which give the same values.
+Where no compiler works (or it takes over ``COMPILE_TIMEOUT_S``), ``library`` returns None
+with one warning, and under ``WAKEML_NATIVE=0`` silently; the callers then run their torch
+kernels, which give the same values.
 
 Environment:
     WAKEML_NATIVE: ``0`` turns the C kernels off.
     WAKEML_NATIVE_CACHE: the folder of built libraries; by default
-        ``$XDG_CACHE_HOME/wakeml/native`` (``~/.cache/wakeml/native``), or the temporary
-        directory where that cannot be written.
+        ``$XDG_CACHE_HOME/wakeml/native`` (``~/.cache/wakeml/native``); where that cannot
+        be written, ``wakeml-native-<user>`` in the temporary directory, used only if this
+        user alone owns and writes it.
     CC: the C compiler; by default the first of ``cc``, ``gcc`` and ``clang`` found.
 """
 
@@ -32,13 +35,19 @@ import hashlib
 import os
 import platform
 import shutil
+import stat
 import subprocess
 import tempfile
 import warnings
 from pathlib import Path
 
-FLAGS = ("-O3", "-std=c11", "-shared", "-fPIC")
-"""Flags of every build; ``-march=native`` is added where the compiler takes it."""
+FLAGS = ("-O3", "-fno-fast-math", "-std=c11", "-shared", "-fPIC")
+"""Flags of every build (IEEE rules kept: the median relies on NaN comparing unequal to itself);
+``-march=native`` is added where the compiler takes it and the processor's instruction sets
+are known, so that the cache's key can tell processors apart."""
+
+COMPILE_TIMEOUT_S = 120.0
+"""How long a build may take before it counts as failed (a few tenths of a second here)."""
 
 _SOURCES = Path(__file__).resolve().parent
 
@@ -112,7 +121,12 @@ def library(name: str) -> ctypes.CDLL | None:
     if not enabled():
         return None
     try:
-        return ctypes.CDLL(str(build(name)))
+        path = build(name)
+        try:
+            return ctypes.CDLL(str(path))
+        except OSError:  # a damaged file in the cache: built again, once
+            path.unlink(missing_ok=True)
+            return ctypes.CDLL(str(build(name)))
     except (BuildError, OSError) as error:
         warnings.warn(
             f"wakeml.native: {name}.c is not available ({error}); its torch kernels run instead",
@@ -135,11 +149,11 @@ def build(name: str, directory: Path | None = None) -> Path:
     cc = compiler()
     if cc is None:
         raise BuildError("no C compiler found (set CC)")
-    flags = [*FLAGS, "-march=native"] if _takes_native_arch(cc) else list(FLAGS)
+    identity = processor_identity()
+    native_arch = _takes_native_arch(cc) and ("flags=" in identity or "Features=" in identity)
+    flags = [*FLAGS, "-march=native"] if native_arch else list(FLAGS)
     key = hashlib.sha256(
-        b"\0".join(
-            s.encode() for s in (source.read_text(), cc, _version(cc), " ".join(flags), processor_identity())
-        )
+        b"\0".join(s.encode() for s in (source.read_text(), cc, _version(cc), " ".join(flags), identity))
     ).hexdigest()[:20]
     folder = _writable(directory or cache_dir())
     target = folder / f"{name}-{key}.so"
@@ -148,9 +162,7 @@ def build(name: str, directory: Path | None = None) -> Path:
     handle, partial = tempfile.mkstemp(prefix=f".{name}-", suffix=".so", dir=folder)
     os.close(handle)
     try:
-        done = subprocess.run(
-            [cc, *flags, "-o", partial, str(source)], capture_output=True, text=True, check=False
-        )
+        done = _run([cc, *flags, "-o", partial, str(source)], COMPILE_TIMEOUT_S)
         if done.returncode != 0:
             raise BuildError(f"{Path(cc).name} failed: {done.stderr.strip()[:400]}")
         os.replace(partial, target)
@@ -160,34 +172,50 @@ def build(name: str, directory: Path | None = None) -> Path:
     return target
 
 
+def _run(command: list[str], timeout_s: float) -> subprocess.CompletedProcess[str]:
+    try:
+        return subprocess.run(command, capture_output=True, text=True, check=False, timeout=timeout_s)
+    except OSError as error:
+        raise BuildError(f"{command[0]} cannot run: {error}") from error
+    except subprocess.TimeoutExpired as error:
+        raise BuildError(f"{Path(command[0]).name} took over {timeout_s:g} s") from error
+
+
 @functools.cache
 def _version(cc: str) -> str:
-    try:
-        return subprocess.run([cc, "--version"], capture_output=True, text=True, check=False).stdout
-    except OSError as error:
-        raise BuildError(f"{cc} cannot run: {error}") from error
+    return _run([cc, "--version"], 30.0).stdout
 
 
 @functools.cache
 def _takes_native_arch(cc: str) -> bool:
     try:
-        done = subprocess.run(
-            [cc, "-march=native", "-E", "-x", "c", os.devnull], capture_output=True, check=False
-        )
-    except OSError:
+        return _run([cc, "-march=native", "-E", "-x", "c", os.devnull], 30.0).returncode == 0
+    except BuildError:
         return False
-    return done.returncode == 0
 
 
 def _writable(folder: Path) -> Path:
-    for candidate in (folder, _temporary_cache()):
-        try:
-            candidate.mkdir(parents=True, exist_ok=True)
-        except OSError:
-            continue
-        if os.access(candidate, os.W_OK):
-            return candidate
-    raise BuildError(f"neither {folder} nor the temporary directory can be written")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if os.access(folder, os.W_OK):
+            return folder
+    except OSError:
+        pass
+    return _private(_temporary_cache())
+
+
+def _private(folder: Path) -> Path:
+    """``folder`` made if missing and kept only if this user alone owns and writes it: a shared
+    temporary directory lets anyone make a folder of that name first and plant a library in it."""
+    try:
+        folder.mkdir(mode=0o700, exist_ok=True)
+        held = folder.lstat()
+    except OSError as error:
+        raise BuildError(f"neither the cache nor {folder} can be written ({error})") from error
+    owner = os.getuid() if hasattr(os, "getuid") else held.st_uid
+    if not stat.S_ISDIR(held.st_mode) or held.st_uid != owner or held.st_mode & 0o022:
+        raise BuildError(f"{folder} is not a folder of this user's alone; set WAKEML_NATIVE_CACHE")
+    return folder
 
 
 __all__ = [

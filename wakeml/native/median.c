@@ -14,25 +14,17 @@
  * The minimum is written as (x < y ? x : y), which compilers emit as the vector minimum
  * instruction; it differs from torch.minimum only where a value is NaN, so the caller
  * sends an image with a NaN to torch instead: the plan returns 2 for it, 1 where it could not
- * allocate its scratch rows, 0 once done.
+ * allocate its list of nodes, 0 once done.
+ *
+ * The entry points check nothing: the caller (wakeml/physics/median_native.py) passes an odd
+ * window, a contiguous image padded by exactly size - 1 rows and columns, a plan built for that
+ * size, block >= 1, and scratch of slots * block * padded_width values.
  */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 enum { ROWS = 0, COLS = 1, MIN = 2, MAX = 3 };
-
-static _Thread_local void *scratch = NULL;
-static _Thread_local size_t scratch_bytes = 0;
-
-static void *scratch_of(size_t bytes) {
-    if (bytes > scratch_bytes) {
-        free(scratch);
-        scratch = aligned_alloc(64, (bytes + 63) / 64 * 64);
-        scratch_bytes = scratch ? bytes : 0;
-    }
-    return scratch;
-}
 
 #define DEFINE_HAS_NAN(T, NAME)                                                                    \
     static int NAME(const T *values, int64_t count) {                                              \
@@ -48,16 +40,12 @@ DEFINE_HAS_NAN(double, wakeml_median_plan_f64_has_nan)
     int NAME(const T *padded, T *out, int64_t images, int64_t padded_height,                       \
              int64_t padded_width, int64_t height, int64_t width, int64_t steps,                   \
              const int32_t *op, const int32_t *first, const int32_t *second,                       \
-             const int32_t *excess, const int32_t *slot, int64_t slots, int64_t result,            \
-             int64_t block) {                                                                      \
+             const int32_t *excess, const int32_t *slot, int64_t result, int64_t block,            \
+             T *store) {                                                                           \
         const int64_t pitch = padded_width;                                                        \
         if (NAME##_has_nan(padded, images * padded_height * pitch)) return 2;                      \
-        T *store = (T *)scratch_of((size_t)(slots * block * pitch) * sizeof(T));                   \
         const T **node = (const T **)malloc((size_t)steps * sizeof(T *));                          \
-        if ((slots > 0 && store == NULL) || node == NULL) {                                        \
-            free(node);                                                                            \
-            return 1;                                                                              \
-        }                                                                                          \
+        if (node == NULL) return 1;                                                                \
         for (int64_t image = 0; image < images; ++image) {                                         \
             const T *source = padded + image * padded_height * pitch;                              \
             T *target = out + image * height * width;                                              \

@@ -5,7 +5,8 @@ minimum and maximum steps (5 x 5) writes a plane of the image, about twenty plan
 flight at once, and past the core's cache every one is a trip to memory. The C kernel runs
 the same steps on 8 output rows before moving to the next 8, so its planes are 17 blocks of
 8 rows that stay in the cache. It computes the same network, so its values are those of the
-tensor plan exactly, NaN included: an image with a NaN is handed to the tensor plan.
+tensor plan (equal; a zero's sign may differ), NaN included: an image with a NaN is handed to
+the tensor plan.
 
 On the 294 x 294 image of the ``fast`` preset, one thread, AMD EPYC (Zen 5): 0.35 ms against
 inductor's 0.43 ms with the caches warm, and 0.44 against 0.79 ms after a 64 MB pass over
@@ -15,11 +16,15 @@ rows took 0.38, 0.49 and 0.51 ms warm.
 The kernel is a ``torch.library`` operator, so ``torch.compile`` (``sim.compile``) calls it
 from its graph rather than breaking the graph around it. It runs on the calling thread, on
 float32 and float64 CPU tensors that need no gradient; anything else takes the tensor plan.
-Each thread that calls it keeps its scratch rows (17 blocks of 8 padded rows) for its life.
+Each thread that calls it keeps its scratch rows (17 blocks of 8 padded rows) until it ends.
+Once built, the kernel is checked against the tensor plan on a small image with ties,
+infinities and a NaN before it is used (a compiler whose defaults drop IEEE rules fails it).
 """
 
 import ctypes
 import functools
+import threading
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -122,58 +127,60 @@ def _kernels() -> dict[torch.dtype, Callable[..., int]] | None:
     for dtype, name in ((torch.float32, "wakeml_median_plan_f32"), (torch.float64, "wakeml_median_plan_f64")):
         kernel = getattr(library, name)
         kernel.restype = ctypes.c_int
-        kernel.argtypes = [pointer, pointer, *[count] * 6, *[pointer] * 5, count, count, count]
+        kernel.argtypes = [pointer, pointer, *[count] * 6, *[pointer] * 5, count, count, pointer]
         kernels[dtype] = kernel
+    problem = _self_test(kernels)
+    if problem:
+        warnings.warn(
+            f"wakeml.native: the median's C kernel {problem}; its tensor operations run instead",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
     return kernels
 
 
-@torch.compiler.assume_constant_result
-def kernel_available() -> bool:
-    """Whether the C kernel is built and loaded in this process (built on the first call)."""
-    return _kernels() is not None
+def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
+    """What the built kernel gets wrong on a small image with ties and infinities, if anything
+    (a compiler whose defaults drop IEEE rules, such as fast math, would), or that it misses a NaN."""
+    generator = torch.Generator().manual_seed(0)
+    for dtype, kernel in kernels.items():
+        image = torch.randint(0, 4, (2, 15, 19), generator=generator).to(dtype)
+        image[0, 3, 4:9] = torch.inf
+        image[1, 7:12, 2] = -torch.inf
+        for size in (3, 5):
+            padded = torch.nn.functional.pad(image, (size // 2,) * 4, mode="replicate")
+            status, out = _run(kernel, padded, size, 15, 19)
+            if status != _DONE or not torch.equal(out, run_median_plan(padded, median_plan(size), 15, 19)):
+                return f"gives other values than the tensor plan in {str(dtype).replace('torch.', '')}"
+        padded[1, 5, 5] = torch.nan
+        if _run(kernel, padded, 5, 15, 19)[0] != _HAS_NAN:
+            return "does not see a NaN"
+    return None
 
 
-def applies(padded: Tensor) -> bool:
-    """Whether the C kernel can filter ``padded``: a float32 or float64 CPU tensor that needs
-    no gradient (the tensor plan's minima and maxima carry one), with the kernel built."""
-    return (
-        padded.device.type == "cpu"
-        and padded.dtype in (torch.float32, torch.float64)
-        and not padded.requires_grad
-        and kernel_available()
-    )
+_SCRATCH = threading.local()
+"""Each thread's scratch rows, per dtype, grown as images widen; freed with the thread."""
 
 
-@torch.library.custom_op("wakeml::median_plan", mutates_args=())
-def native_median(padded: Tensor, size: int, height: int, width: int) -> Tensor:
-    """The size x size median of each window of an image padded by size // 2 on each side.
+def _scratch(values: int, dtype: torch.dtype) -> Tensor:
+    held: dict[torch.dtype, Tensor] = _SCRATCH.__dict__.setdefault("by_dtype", {})
+    scratch = held.get(dtype)
+    if scratch is None or scratch.numel() < values:
+        scratch = held[dtype] = torch.empty(max(values, 1), dtype=dtype)
+    return scratch
 
-    Args:
-        padded: (..., height + size - 1, width + size - 1), float32 or float64, on the CPU.
-        size: the window's side [pixels], odd.
-        height: the output's rows.
-        width: the output's columns.
 
-    Returns:
-        (..., height, width), the values of ``run_median_plan`` exactly.
-    """
-    rows, columns = height + size - 1, width + size - 1
-    if padded.dim() < 2 or tuple(padded.shape[-2:]) != (rows, columns):
-        raise ValueError(
-            f"a {size} x {size} median of {height} x {width} pixels reads an image padded to "
-            f"{rows} x {columns}, got shape {tuple(padded.shape)}"
-        )
-    kernels = _kernels() if applies(padded) else None
-    if kernels is None or padded.numel() == 0:
-        return run_median_plan(padded, median_plan(size), height, width)
-    padded = padded.contiguous()
+def _run(
+    kernel: Callable[..., int], padded: Tensor, size: int, height: int, width: int
+) -> tuple[int, Tensor]:
     schedule = _schedule(size)
     out = padded.new_empty((*padded.shape[:-2], height, width))
-    images = padded[..., 0, 0].numel()
-    status = kernels[padded.dtype](
+    scratch = _scratch(schedule.slot_count * BLOCK_ROWS * padded.shape[-1], padded.dtype)
+    status = kernel(
         padded.data_ptr(),
         out.data_ptr(),
-        images,
+        padded[..., 0, 0].numel(),
         padded.shape[-2],
         padded.shape[-1],
         height,
@@ -184,19 +191,81 @@ def native_median(padded: Tensor, size: int, height: int, width: int) -> Tensor:
         schedule.second.ctypes.data,
         schedule.excess.ctypes.data,
         schedule.slots.ctypes.data,
-        schedule.slot_count,
         schedule.result,
         BLOCK_ROWS,
+        scratch.data_ptr(),
     )
+    return status, out
+
+
+@torch.compiler.assume_constant_result
+def kernel_available() -> bool:
+    """Whether the C kernel is built, checked and loaded in this process (on the first call)."""
+    return _kernels() is not None
+
+
+def applies(padded: Tensor) -> bool:
+    """Whether the C kernel can filter ``padded``: a dense float32 or float64 CPU tensor that
+    needs no gradient (the tensor plan's minima and maxima carry one), with the kernel built."""
+    return (
+        padded.device.type == "cpu"
+        and padded.layout == torch.strided
+        and padded.dtype in (torch.float32, torch.float64)
+        and not (padded.requires_grad and torch.is_grad_enabled())
+        and kernel_available()
+    )
+
+
+def _check(padded: Tensor, size: int, height: int, width: int) -> None:
+    if size < 1 or size % 2 == 0:
+        raise ValueError(f"the median's window must be a positive odd number of pixels, got size = {size}")
+    rows, columns = height + size - 1, width + size - 1
+    if height < 0 or width < 0 or padded.dim() < 2 or tuple(padded.shape[-2:]) != (rows, columns):
+        raise ValueError(
+            f"a {size} x {size} median of {height} x {width} pixels reads an image padded to "
+            f"{rows} x {columns}, got shape {tuple(padded.shape)}"
+        )
+
+
+def _tensor_plan(padded: Tensor, size: int, height: int, width: int) -> Tensor:
+    out = run_median_plan(padded, median_plan(size), height, width)
+    # An operator returns a tensor of its own: at size 1 the plan's result is the input itself.
+    return out.clone() if out.untyped_storage().data_ptr() == padded.untyped_storage().data_ptr() else out
+
+
+@torch.library.custom_op("wakeml::median_plan", mutates_args=())
+def native_median(padded: Tensor, size: int, height: int, width: int) -> Tensor:
+    """The size x size median of each window of an image padded by size // 2 on each side.
+
+    Args:
+        padded: (..., height + size - 1, width + size - 1); the C kernel filters float32
+            and float64 CPU tensors (``applies``), the tensor plan anything else.
+        size: the window's side [pixels], odd.
+        height: the output's rows.
+        width: the output's columns.
+
+    Returns:
+        (..., height, width), the values of ``run_median_plan``.
+
+    Raises:
+        ValueError: an even or non-positive size, or an image not padded to match.
+    """
+    _check(padded, size, height, width)
+    kernels = _kernels() if applies(padded) else None
+    if kernels is None or padded.numel() == 0:
+        return _tensor_plan(padded, size, height, width)
+    padded = padded.detach().contiguous()
+    status, out = _run(kernels[padded.dtype], padded, size, height, width)
     if status == _DONE:
         return out
     if status == _NO_MEMORY:
-        raise MemoryError(f"the median's C kernel could not allocate its scratch rows ({padded.shape})")
-    return run_median_plan(padded, median_plan(size), height, width)  # _HAS_NAN: torch's NaN rules
+        raise MemoryError(f"the median's C kernel could not allocate its list of steps ({padded.shape})")
+    return _tensor_plan(padded, size, height, width)  # _HAS_NAN: torch's NaN rules
 
 
 @native_median.register_fake
 def _native_median_shape(padded: Tensor, size: int, height: int, width: int) -> Tensor:
+    _check(padded, size, height, width)
     return padded.new_empty((*padded.shape[:-2], height, width))
 
 
