@@ -242,11 +242,9 @@ def bench_denoisers(sim: dict[str, Any], scene: Scene, repeats: int, names: Sequ
             variants = {f"median ({kernel})": {}, "median (native: false)": {"native": False}}
         stages: dict[str, list[float]] = {label: [] for label in variants}
         timed = {}
+        given = sim.get("components", {})
         for label, params in variants.items():
-            components = {
-                **sim.get("components", {}),
-                name: {**sim.get("components", {}).get(name, {}), **params},
-            }
+            components = {**given, name: {**given.get(name, {}), **params}}
             simulator = SarSimulator(
                 {**sim, "fidelity": "standard", "denoiser": name, "components": components}
             )

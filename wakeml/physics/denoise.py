@@ -15,7 +15,7 @@ from torch import Tensor
 
 from wakeml.errors import ParameterError, check_choice, check_range
 from wakeml.physics import median_native
-from wakeml.physics.median import median_of_padded
+from wakeml.physics.median import median_of_padded, window_radius
 from wakeml.plugins.contracts import NoiseStatistics
 from wakeml.settings import flag
 
@@ -58,12 +58,6 @@ def pad_image(image: Tensor, radius: int, mode: BorderMode) -> Tensor:
     return padded
 
 
-def _check_size(size: int) -> int:
-    if size < 1 or size % 2 == 0:
-        raise ValueError(f"filter size must be a positive odd number of pixels, got {size}")
-    return size // 2
-
-
 def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect", native: bool = True) -> Tensor:
     """size x size median (D0); equals ``scipy.ndimage.median_filter(size=size, mode=mode)``.
 
@@ -73,7 +67,7 @@ def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect", na
     (``wakeml.physics.median_native``), else as tensor operations; both give the same values.
     ``native=False`` runs the tensor operations everywhere.
     """
-    radius = _check_size(size)
+    radius = window_radius(size)
     height, width = image.shape[-2:]
     padded = pad_image(image, radius, mode)
     if native and median_native.applies(padded):
@@ -83,7 +77,7 @@ def median_filter(image: Tensor, size: int = 5, mode: BorderMode = "reflect", na
 
 def local_mean_and_variance(image: Tensor, size: int, mode: BorderMode = "reflect") -> tuple[Tensor, Tensor]:
     """Mean and (population) variance over the size x size window around each pixel."""
-    radius = _check_size(size)
+    radius = window_radius(size)
     stacked = torch.stack((image, image * image), dim=-3)
     padded = pad_image(stacked, radius, mode)
     lead = padded.shape[:-3]
@@ -113,7 +107,7 @@ def frost_filter(image: Tensor, size: int = 7, damping: float = 2.0, mode: Borde
     C_i = S / m is the local coefficient of variation and |t_j| the distance
     to the centre [pixels]; strong local variation (an edge) shrinks the kernel.
     """
-    radius = _check_size(size)
+    radius = window_radius(size)
     mean, variance = local_mean_and_variance(image, size, mode)
     cv2 = variance / (mean * mean).clamp_min(1e-30)
     offsets = torch.arange(-radius, radius + 1, device=image.device, dtype=image.dtype)

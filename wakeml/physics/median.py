@@ -160,6 +160,17 @@ def _build(size: int, closed_form_last: bool) -> tuple[_Builder, int]:
     return builder, result
 
 
+def window_radius(size: int) -> int:
+    """The radius of a size x size filter window [pixels], size // 2.
+
+    Raises:
+        ValueError: ``size`` is not a positive odd number (a window centred on its pixel).
+    """
+    if size < 1 or size % 2 == 0:
+        raise ValueError(f"filter size must be a positive odd number of pixels, got size = {size}")
+    return size // 2
+
+
 @functools.cache
 def median_plan(size: int) -> MedianPlan:
     """The shortest of the plans tried for a size x size median (size odd)."""
@@ -291,4 +302,4 @@ def _in_strips(padded: Tensor, plan: MedianPlan, height: int, width: int, rows: 
     return out
 
 
-__all__ = ["MedianPlan", "median_of_padded", "median_plan", "run_median_plan", "strip_rows"]
+__all__ = ["MedianPlan", "median_of_padded", "median_plan", "run_median_plan", "strip_rows", "window_radius"]

@@ -33,7 +33,7 @@ import torch
 from torch import Tensor
 
 from wakeml import native
-from wakeml.physics.median import MedianPlan, median_plan, run_median_plan
+from wakeml.physics.median import MedianPlan, median_plan, run_median_plan, window_radius
 
 BLOCK_ROWS = 8
 """Output rows each step covers before the next step runs (quickest of 4, 8, 16 and 32)."""
@@ -217,8 +217,7 @@ def applies(padded: Tensor) -> bool:
 
 
 def _check(padded: Tensor, size: int, height: int, width: int) -> None:
-    if size < 1 or size % 2 == 0:
-        raise ValueError(f"the median's window must be a positive odd number of pixels, got size = {size}")
+    window_radius(size)
     rows, columns = height + size - 1, width + size - 1
     if height < 0 or width < 0 or padded.dim() < 2 or tuple(padded.shape[-2:]) != (rows, columns):
         raise ValueError(
