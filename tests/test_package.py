@@ -62,5 +62,6 @@ def test_the_wheel_ships_the_configs(tmp_path):
         "wakeml/configs/simulate.yaml",
         "wakeml/configs/sim/sar.yaml",
         "wakeml/configs/scene/default.yaml",
-        "wakeml/native/median.c",  # the C kernel is built from its source where it runs
+        "wakeml/native/median.c",  # the C kernels are built from their sources where they run
+        "wakeml/native/bunching.c",
     } <= names

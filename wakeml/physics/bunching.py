@@ -5,7 +5,8 @@ import math
 import torch
 from torch import Tensor
 
-_MIN_WIDTH_CELLS = 0.05
+MIN_WIDTH_CELLS = 0.05
+"""The narrowest a displaced cell is taken to be [cells]: a fold's return spreads over at least this."""
 
 
 def azimuth_displacement(range_to_velocity: Tensor, radial_velocity: Tensor) -> Tensor:
@@ -46,7 +47,7 @@ def velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Te
     position = (around[:, :-1] + around[:, 1:]).mul_(0.5 / spacing).add_(edge_index)
     start, end = position[:, :nx], position[:, 1:]
     low = torch.minimum(start, end)
-    width = torch.maximum(start, end).sub_(low).clamp_min_(_MIN_WIDTH_CELLS)
+    width = torch.maximum(start, end).sub_(low).clamp_min_(MIN_WIDTH_CELLS)
     density = sigma / width
     high = low + width
     # Each end's share lies between the edge below it, floor(p), and the next; the lower end

@@ -1,0 +1,167 @@
+"""Velocity bunching run by the C kernel ``wakeml/native/bunching.c``, a row of cells at a time.
+
+``wakeml.physics.bunching.velocity_bunching`` works out each cell's displaced interval and
+its four shares as about twenty whole-grid tensor passes, then deposits them with four
+scatter-adds and one running sum; compiled, inductor fuses the passes but not the scatters,
+which it leaves to ATen. The C kernel works out one row of cells (a vectorised loop) and
+deposits it (a scalar one) before the next row, and the deposits land within a few tens of
+rows of it, so the grid stays in the core's cache. Its elementwise steps are the tensor
+version's in the same order and precision; the deposits and the running sum add in another
+order, and each range line's totals are summed in float64, so the two agree to float
+rounding (tested: relative 1e-5 of the mean return in float32, 1e-12 in float64).
+
+Where an edge is not finite or lies beyond 2^40 cells the kernel hands the grid to the tensor
+version, which raises for the first and, for the second, spans every edge reached with its
+buffer, as it always has. The kernel is a
+``torch.library`` operator, so a compiled caller keeps it in its graph; it runs on the calling
+thread, on float32 and float64 CPU tensors that need no gradient, and anything else takes the
+tensor version. Once built it is checked against the tensor version on a small grid with folds,
+wraps past the period and a far edge before it is used.
+"""
+
+import ctypes
+import functools
+import warnings
+from collections.abc import Callable
+
+import torch
+from torch import Tensor
+
+from wakeml import native
+from wakeml.physics.bunching import MIN_WIDTH_CELLS, velocity_bunching
+
+_DONE, _NO_MEMORY, _FAR = 0, 1, 2
+
+
+@functools.cache
+def _kernels() -> dict[torch.dtype, Callable[..., int]] | None:
+    library = native.library("bunching")
+    if library is None:
+        return None
+    kernels = {}
+    pointer, count = ctypes.c_void_p, ctypes.c_int64
+    for dtype, name, real in (
+        (torch.float32, "wakeml_bunching_f32", ctypes.c_float),
+        (torch.float64, "wakeml_bunching_f64", ctypes.c_double),
+    ):
+        kernel = getattr(library, name)
+        kernel.restype = ctypes.c_int
+        kernel.argtypes = [pointer, pointer, pointer, count, count, count, real, real]
+        kernels[dtype] = kernel
+    problem = _self_test(kernels)
+    if problem:
+        warnings.warn(
+            f"wakeml.native: velocity bunching's C kernel {problem}; its tensor operations run instead",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+    return kernels
+
+
+def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
+    """What the built kernel gets wrong on a small grid whose shifts fold cells over and carry
+    them past the period, if anything, or that it misses an edge beyond 2^40 cells."""
+    generator = torch.Generator().manual_seed(0)
+    sigma = torch.rand(2, 23, 7, generator=generator, dtype=torch.float64)
+    shift = 40.0 * torch.randn(2, 23, 7, generator=generator, dtype=torch.float64)
+    for dtype, kernel in kernels.items():
+        status, out = _run(kernel, sigma.to(dtype), shift.to(dtype), 1.5)
+        expected = velocity_bunching(sigma, shift, 1.5)
+        tolerance = 1e-4 if dtype == torch.float32 else 1e-10
+        if status != _DONE or not torch.allclose(out.double(), expected, rtol=0.0, atol=tolerance):
+            return f"gives other values than the tensor version in {str(dtype).replace('torch.', '')}"
+        far = shift.to(dtype).clone()
+        far[1, 4, 3] = 2.0**42
+        if _run(kernel, sigma.to(dtype), far, 1.5)[0] != _FAR:
+            return "does not see an edge beyond 2^40 cells"
+    return None
+
+
+def _run(kernel: Callable[..., int], sigma: Tensor, shift: Tensor, spacing: float) -> tuple[int, Tensor]:
+    out = torch.empty_like(sigma, memory_format=torch.contiguous_format)
+    images, rows, columns = sigma.shape
+    status = kernel(
+        sigma.data_ptr(),
+        shift.data_ptr(),
+        out.data_ptr(),
+        images,
+        rows,
+        columns,
+        0.5 / spacing,
+        MIN_WIDTH_CELLS,
+    )
+    return status, out
+
+
+@torch.compiler.assume_constant_result
+def kernel_available() -> bool:
+    """Whether the C kernel is built, checked and loaded in this process (on the first call)."""
+    return _kernels() is not None
+
+
+def applies(sigma: Tensor, displacement: Tensor) -> bool:
+    """Whether the C kernel can bunch ``sigma`` by ``displacement``: dense float32 or float64
+    CPU tensors that need no gradient, the shift of a real dtype, with the kernel built."""
+    return (
+        sigma.device.type == "cpu"
+        and displacement.device.type == "cpu"
+        and sigma.layout == torch.strided
+        and displacement.layout == torch.strided
+        and sigma.dtype in (torch.float32, torch.float64)
+        and displacement.dtype.is_floating_point
+        and not ((sigma.requires_grad or displacement.requires_grad) and torch.is_grad_enabled())
+        and kernel_available()
+    )
+
+
+def _check(sigma: Tensor, displacement: Tensor, spacing: float) -> None:
+    if sigma.dim() != 3 or displacement.shape != sigma.shape:
+        raise ValueError(
+            "velocity bunching takes sigma and its azimuth shift as (B, Nx, Ny) tensors of one "
+            f"shape, got {tuple(sigma.shape)} and {tuple(displacement.shape)}"
+        )
+    if not spacing > 0.0 or spacing == float("inf"):
+        raise ValueError(f"velocity bunching: spacing = {spacing!r} m must be positive and finite")
+
+
+@torch.library.custom_op("wakeml::velocity_bunching", mutates_args=())
+def native_velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Tensor:
+    """``wakeml.physics.bunching.velocity_bunching``, by the C kernel where it ``applies``.
+
+    Args:
+        sigma: (B, Nx, Ny) return per cell (any linear unit).
+        displacement: (B, Nx, Ny) azimuth shift xi [m].
+        spacing: grid spacing [m].
+
+    Returns:
+        (B, Nx, Ny) bunched return per cell, in the unit and dtype of ``sigma``.
+
+    Raises:
+        ValueError: tensors of other shapes, a spacing that is not positive and finite, or a
+            shift that is not finite (from the tensor version).
+        MemoryError: the kernel could not allocate its rows of scratch.
+    """
+    _check(sigma, displacement, spacing)
+    if sigma.numel() == 0:
+        return torch.empty_like(sigma, memory_format=torch.contiguous_format)
+    kernels = _kernels() if applies(sigma, displacement) else None
+    if kernels is None:
+        return velocity_bunching(sigma, displacement, spacing)
+    sigma = sigma.detach().contiguous()
+    shift = displacement.detach().to(sigma.dtype).contiguous()
+    status, out = _run(kernels[sigma.dtype], sigma, shift, spacing)
+    if status == _DONE:
+        return out
+    if status == _NO_MEMORY:
+        raise MemoryError(f"velocity bunching's C kernel could not allocate its scratch rows ({sigma.shape})")
+    return velocity_bunching(sigma, shift, spacing)  # _FAR: the tensor version's rules
+
+
+@native_velocity_bunching.register_fake
+def _native_velocity_bunching_shape(sigma: Tensor, displacement: Tensor, spacing: float) -> Tensor:
+    _check(sigma, displacement, spacing)
+    return torch.empty_like(sigma, memory_format=torch.contiguous_format)
+
+
+__all__ = ["applies", "kernel_available", "native_velocity_bunching"]
