@@ -132,3 +132,9 @@ def test_the_noise_grid_is_the_resolution_cells_rounded_up_to_a_quick_fft_size()
     assert seed.native_size == 294 and seed.sensor_looks == 1.0
     assert SimConfig(scene_size_m=2000.0, grid_size=640).native_size == 625  # 606 cells, up to 5^4
     assert SimConfig(scene_size_m=2000.0, grid_size=610).native_size == 610  # no more than the grid
+
+
+@pytest.mark.parametrize("key", ["compile", "native", "reuse_memory"])
+def test_the_simulators_switches_are_flags(key):
+    with pytest.raises(ParameterError, match=rf"sim\.{key} = 'yes' is not one of: true, false"):
+        SimConfig(**{key: "yes"})

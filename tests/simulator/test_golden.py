@@ -6,6 +6,10 @@ torch version and one thread are part of the record) the layers must be bitwise 
 restructuring that claims to preserve behaviour is held to that. Elsewhere floating-point
 kernels may round differently, so the statistics are compared to float32 precision instead.
 
+The record is of velocity bunching's tensor operations (``sim.native=false``): the default, its
+C kernel (``wakeml.physics.bunching_native``), adds its deposits in another order, so its layers
+are held to the record's statistics at float32 precision on every machine.
+
 Record again (only after a change that is meant to alter the numbers) with::
 
     WAKEML_RECORD_GOLDEN=1 .venv/bin/python -m pytest tests/simulator/test_golden.py
@@ -65,13 +69,13 @@ def _summary(array: np.ndarray) -> dict[str, object]:
     }
 
 
-def _layers() -> dict[str, dict[str, dict[str, object]]]:
+def _layers(native: bool) -> dict[str, dict[str, dict[str, object]]]:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # reductions split across threads may round differently
     try:
         out: dict[str, dict[str, dict[str, object]]] = {}
         for preset in PRESETS:
-            simulator = SarSimulator(SimConfig(fidelity=preset))
+            simulator = SarSimulator(SimConfig(fidelity=preset, native=native))
             result = simulator.simulate(SCENES, outputs=LAYERS)
             out[preset] = {
                 key: _summary(result[key].numpy()) for key in (*LAYERS, *EXTRA_KEYS) if key in result
@@ -83,7 +87,7 @@ def _layers() -> dict[str, dict[str, dict[str, object]]]:
 
 @pytest.fixture(scope="module")
 def layers() -> dict[str, dict[str, dict[str, object]]]:
-    return _layers()
+    return _layers(native=False)
 
 
 def test_golden_layers_are_unchanged(layers):
@@ -91,7 +95,14 @@ def test_golden_layers_are_unchanged(layers):
         RECORD.parent.mkdir(exist_ok=True)
         RECORD.write_text(json.dumps({"environment": _environment(), "layers": layers}, indent=1) + "\n")
     recorded = json.loads(RECORD.read_text())
-    bitwise = recorded["environment"] == _environment()
+    _compare(layers, recorded, bitwise=recorded["environment"] == _environment())
+
+
+def test_the_default_c_kernel_gives_the_golden_layers_to_float32_precision():
+    _compare(_layers(native=True), json.loads(RECORD.read_text()), bitwise=False)
+
+
+def _compare(layers: dict[str, dict[str, dict[str, object]]], recorded: dict, bitwise: bool) -> None:
     assert set(layers) == set(recorded["layers"])
     for preset, expected_layers in recorded["layers"].items():
         assert set(layers[preset]) == set(expected_layers), preset

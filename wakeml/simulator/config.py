@@ -266,6 +266,11 @@ class SimConfig:
             (``wakeml.simulator.kernels``): a few seconds of compilation once per process
             (cached on disk across processes), then several times quicker. Off, every stage
             runs eagerly; the two agree to float rounding.
+        native: run velocity bunching by its C kernel (``wakeml.native``, built on first use
+            with the machine's C compiler), about a third of the time of its tensor
+            operations; false, or where no compiler built it, the tensor operations run. The
+            two agree to float rounding. The median filter has its own switch,
+            ``sim.components.median.native``.
         reuse_memory: keep freed memory in the process's heap for reuse rather than return it
             to the system (``wakeml.simulator.memory``; glibc only, process-wide): a scene's
             large temporaries then no longer fault their pages in anew, about 0.8 times the
@@ -298,6 +303,7 @@ class SimConfig:
     sea_draws: str = "grid"
     noise_grid: str = "native"
     compile: bool = False
+    native: bool = True
     reuse_memory: bool = True
     ship_echo: bool = False
     turbulent_wake: bool = False
@@ -312,6 +318,7 @@ class SimConfig:
         check_choice("sim.sea_draws", self.sea_draws, ["grid", "wavenumber"])
         check_choice("sim.noise_grid", self.noise_grid, ["native", "output"])
         flag("sim.compile", self.compile)
+        flag("sim.native", self.native)
         flag("sim.reuse_memory", self.reuse_memory)
         if self.grid_size is not None:
             check_range("sim.grid_size", self.grid_size, 64, 4096)

@@ -9,7 +9,7 @@ it never would).
 import torch
 from torch import Tensor
 
-from wakeml.physics import bunching, radar, resolution
+from wakeml.physics import bunching, bunching_native, radar, resolution
 from wakeml.physics.normalize import normalise_image
 from wakeml.scene import Scene
 from wakeml.seeds import SPECKLE_STREAM, THERMAL_NOISE_STREAM
@@ -31,6 +31,9 @@ def range_to_velocity(radar_cfg: RadarConfig, incidence: Tensor) -> Tensor:
 class Imaging:
     """Velocity bunching, the impulse response and resampling to the noise grid (R12, §4.5).
 
+    Bunching runs by its C kernel (``wakeml.physics.bunching_native``) under ``sim.native``
+    where the kernel was built, else as tensor operations, fused under ``sim.compile``.
+
     Args:
         config: simulator settings.
         grid: the internal grid, whose margins bunching runs over.
@@ -40,6 +43,7 @@ class Imaging:
         self.grid = grid
         self.resolution_m = (config.radar.resolution_az_m, config.radar.resolution_rg_m)
         self.noise_size = config.noise_size
+        self.native = config.native
         self._bunch = fused(bunching.velocity_bunching, config.compile)
 
     def __call__(
@@ -68,7 +72,11 @@ class Imaging:
         bunched = nrcs
         if "radial_velocity" in sea:
             shift = bunching.azimuth_displacement(beta, sea["radial_velocity"])
-            bunched = scene_by_scene(self._bunch, nrcs.shape[0], nrcs, shift, spacing)
+            if self.native and bunching_native.applies(nrcs, shift):
+                # Its own loop, row by row: nothing left for sim.compile to fuse.
+                bunched = bunching_native.native_velocity_bunching(nrcs, shift, spacing)
+            else:
+                bunched = scene_by_scene(self._bunch, nrcs.shape[0], nrcs, shift, spacing)
         bunched = self.grid.crop(bunched)
         resolved = resolution.resolve_and_resample(bunched, spacing, *self.resolution_m, self.noise_size)
         if echo is not None:
