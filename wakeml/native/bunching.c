@@ -10,7 +10,7 @@
  *
  * The tensor version runs this as about twenty passes over the grid and four scatters. Here a
  * row of cells is worked out (one vectorised loop) and deposited (one scalar loop) before the
- * next, and the deposits land within a few rows of it, so the grid stays in the core's cache.
+ * next, and the deposits land within a few tens of rows of it, in the core's cache.
  * The elementwise steps are those of the tensor version, in its order and precision (C11
  * contracts no multiply-add); the deposits and the running sum add in another order, so the two
  * differ by float rounding. Each range line's totals are summed in double precision.
@@ -18,7 +18,7 @@
  * An edge whose magnitude reaches 2^40 cells, or that is not finite, is found from its exponent
  * bits (a float comparison there would keep the loop from being vectorised); its shares are
  * worked out from zero instead, so no conversion overflows, and the kernel returns 2, leaving
- * the caller to run the tensor version (which raises, or indexes in float64). It returns 1
+ * the caller to run the tensor version (which raises for a shift that is not finite). It returns 1
  * where it could not allocate its rows of scratch, and 0 once done.
  *
  * The entry points check nothing else: the caller (wakeml/physics/bunching_native.py) passes
@@ -53,9 +53,15 @@ static inline double near_f64(double x, uint32_t *far) {
     return x;
 }
 
-static inline int64_t wrapped(int64_t edge, int64_t rows) {
-    const int64_t r = edge % rows;
-    return r < 0 ? r + rows : r;
+/* A flat index of the bins (row * columns + column) wrapped onto [0, size), size = rows * columns:
+ * the row taken modulo the rows, the column kept. A compare or two within a period of the grid,
+ * as nearly every index is, and the remainder only further out (integer divisions for every
+ * index of the rows near the grid's ends had cost a tenth of the kernel's time at fast). */
+static inline int64_t wrapped(int64_t flat, int64_t size) {
+    const int64_t once = flat < 0 ? flat + size : (flat >= size ? flat - size : flat);
+    if (once >= 0 && once < size) return once;
+    const int64_t r = flat % size;
+    return r < 0 ? r + size : r;
 }
 
 #define DEFINE_BUNCHING(T, SUFFIX)                                                                 \
@@ -144,13 +150,12 @@ static inline int64_t wrapped(int64_t edge, int64_t rows) {
                         to[columns] -= high_upper[c];                                              \
                     }                                                                              \
                 } else {                                                                           \
+                    const int64_t size = rows * columns;                                           \
                     for (int64_t c = 0; c < columns; ++c) {                                        \
-                        /* the edges, from the flat indices (floor division by the columns) */   \
-                        const int64_t a = (low_at[c] - c) / columns, b = (high_at[c] - c) / columns; \
-                        bins[wrapped(a, rows) * columns + c] += low_lower[c];                      \
-                        bins[wrapped(a + 1, rows) * columns + c] += low_upper[c];                  \
-                        bins[wrapped(b, rows) * columns + c] += high_lower[c];                     \
-                        bins[wrapped(b + 1, rows) * columns + c] -= high_upper[c];                 \
+                        bins[wrapped(low_at[c], size)] += low_lower[c];                            \
+                        bins[wrapped(low_at[c] + columns, size)] += low_upper[c];                  \
+                        bins[wrapped(high_at[c], size)] += high_lower[c];                          \
+                        bins[wrapped(high_at[c] + columns, size)] -= high_upper[c];                \
                     }                                                                              \
                 }                                                                                  \
                 T *const swap = edge;                                                              \
