@@ -44,11 +44,10 @@ def test_the_kernel_builds_where_a_compiler_is_found():
     assert bunching_native.kernel_available()
     assert bunching_native.applies(sigma, sigma)
     assert bunching_native.applies(sigma.double(), sigma)
+    assert bunching_native.applies(sigma.requires_grad_(), torch.zeros(1, 4, 4))
     assert not bunching_native.applies(sigma.half(), sigma)
     assert not bunching_native.applies(sigma.int(), sigma)
-    assert not bunching_native.applies(sigma.requires_grad_(), torch.zeros(1, 4, 4))
-    with torch.no_grad():
-        assert bunching_native.applies(sigma, sigma)
+    assert not bunching_native.applies(torch.zeros(1, 1, bunching_native.MAX_COLUMNS + 1), sigma)
 
 
 @pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
@@ -100,28 +99,55 @@ def test_strided_inputs_and_a_shift_of_another_precision_are_taken_as_the_tensor
     assert got.is_contiguous()
 
 
-def test_a_shift_that_is_not_finite_is_refused_as_by_the_tensor_version():
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("row", [0, 7, 15])  # edge 0 wraps to the last cell; the last cell's end to edge 0
+def test_a_shift_that_is_not_finite_is_refused_as_by_the_tensor_version(c_only, dtype, value, row):
+    sigma, shift = _grid((1, 16, 8), dtype, 2.0)
+    shift[0, row, 5] = value
+    with pytest.raises(ValueError, match="an azimuth shift is not finite"):
+        bunching_native.native_velocity_bunching(sigma, shift, SPACING)
+
+
+def test_the_tensor_version_refuses_a_shift_that_is_not_finite_in_the_same_words():
     sigma, shift = _grid((1, 16, 8), torch.float32, 2.0)
-    shift[0, 3, 5] = math.nan
-    with pytest.raises(ValueError, match="not finite"):
+    shift[0, 7, 5] = math.nan
+    with pytest.raises(ValueError, match="an azimuth shift is not finite"):
+        velocity_bunching(sigma, shift, SPACING)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_a_shift_of_2_to_the_40_cells_is_refused(c_only, dtype):
+    sigma, shift = _grid((1, 16, 8), dtype, 2.0)
+    shift[0, 3, 5] = -(2.0**43) * SPACING  # the edges beside it 2^42 cells away
+    with pytest.raises(
+        ValueError, match=r"2\^40 cells or more \(the largest is 1\.649e\+13 m, at 1\.875 m a cell\)"
+    ):
         bunching_native.native_velocity_bunching(sigma, shift, SPACING)
-    shift[0, 3, 5] = math.inf
-    with pytest.raises(ValueError, match="not finite"):
-        bunching_native.native_velocity_bunching(sigma, shift, SPACING)
 
 
-def test_an_edge_beyond_2_to_the_40_cells_goes_to_the_tensor_version(monkeypatch):
-    sigma, shift = _grid((1, 16, 8), torch.float64, 2.0)
-    shift[0, 3, 5] = 2.0**42 * SPACING
-    taken = []
+def test_float64_returns_bunched_by_a_float32_shift_take_the_shift_in_float64(c_only):
+    sigma, shift = _grid((2, 30, 12), torch.float64, 9.0, seed=6)
+    narrow = shift.float()
+    got = bunching_native.native_velocity_bunching(sigma, narrow, SPACING)
+    assert got.dtype == torch.float64
+    assert _distance(got, velocity_bunching(sigma, narrow, SPACING)) < 1e-12
 
-    def tensor_version(*args):
-        taken.append(args)
-        return torch.zeros_like(sigma)
 
-    monkeypatch.setattr(bunching_native, "velocity_bunching", tensor_version)
-    bunching_native.native_velocity_bunching(sigma, shift, SPACING)
-    assert len(taken) == 1
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_the_gradient_is_the_tensor_versions(dtype):
+    sigma, shift = _grid((1, 20, 10), dtype, 4.0, seed=8)
+    weights = torch.rand(sigma.shape, generator=torch.Generator().manual_seed(9), dtype=torch.float64).to(
+        dtype
+    )
+    grads = []
+    for bunch in (bunching_native.native_velocity_bunching, velocity_bunching):
+        s, u = sigma.clone().requires_grad_(), shift.clone().requires_grad_()
+        (bunch(s, u, SPACING) * weights).sum().backward()
+        grads.append((s.grad, u.grad))
+    (sigma_grad, shift_grad), (sigma_expected, shift_expected) = grads
+    assert sigma_grad.abs().sum() > 0 and shift_grad.abs().sum() > 0
+    assert torch.equal(sigma_grad, sigma_expected) and torch.equal(shift_grad, shift_expected)
 
 
 @pytest.mark.parametrize(

@@ -25,6 +25,7 @@ def c_only(monkeypatch):
     def refuse(*args):
         raise AssertionError("the tensor plan ran in place of the C kernel")
 
+    assert median_native.kernel_available()  # built and checked against the tensor plan first
     monkeypatch.setattr(median_native, "run_median_plan", refuse)
 
 

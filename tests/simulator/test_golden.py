@@ -25,7 +25,8 @@ import numpy as np
 import pytest
 import torch
 
-from wakeml import LAYERS, Scene, SimConfig
+from wakeml import LAYERS, Scene, SimConfig, native
+from wakeml.physics import bunching_native
 from wakeml.simulator import SarSimulator
 
 RECORD = Path(__file__).parent / "golden" / "layers.json"
@@ -99,6 +100,7 @@ def test_golden_layers_are_unchanged(layers):
 
 
 def test_the_default_c_kernel_gives_the_golden_layers_to_float32_precision():
+    assert bunching_native.kernel_available() == (native.compiler() is not None and native.enabled())
     _compare(_layers(native=True), json.loads(RECORD.read_text()), bitwise=False)
 
 

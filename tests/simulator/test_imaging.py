@@ -5,7 +5,7 @@ import torch
 
 from tests.conftest import SMALL_SIM
 from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, one batch
-from wakeml import SarSimulator
+from wakeml import SarSimulator, native
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
 from wakeml.physics import bunching_native
@@ -13,6 +13,8 @@ from wakeml.physics import bunching_native
 
 @pytest.mark.parametrize("compile", [False, True], ids=["eager", "compiled"])
 def test_the_c_kernels_layers_equal_the_tensor_ones_within_the_float32_tolerance(compile):
+    # Where a compiler works the kernel must be built, or this compares the tensors with themselves.
+    assert bunching_native.kernel_available() == (native.compiler() is not None and native.enabled())
     tensors = SarSimulator({**SMALL_SIM, "compile": compile, "native": False}).simulate(SCENES)
     kernel = SarSimulator({**SMALL_SIM, "compile": compile, "native": True}).simulate(SCENES)
     for name, reference in tensors.items():

@@ -41,8 +41,9 @@ import tempfile
 import warnings
 from pathlib import Path
 
-FLAGS = ("-O3", "-fno-fast-math", "-std=c11", "-shared", "-fPIC")
-"""Flags of every build (IEEE rules kept: the median relies on NaN comparing unequal to itself);
+FLAGS = ("-O3", "-fno-fast-math", "-ffp-contract=off", "-std=c11", "-shared", "-fPIC")
+"""Flags of every build (IEEE rules kept: the median relies on NaN comparing unequal to itself,
+and velocity bunching on computing its shares as torch does, with no fused multiply-add);
 ``-march=native`` is added where the compiler takes it and the processor's instruction sets
 are known, so that the cache's key can tell processors apart."""
 

@@ -1,4 +1,4 @@
-/* Velocity bunching (wakeml/physics/bunching.py, velocity_bunching) in one pass over the grid.
+/* Velocity bunching (wakeml/physics/bunching.py, velocity_bunching), a row of cells at a time.
  *
  * Cell i of a range line spans the edges i and i + 1; each edge moves by the mean shift of the
  * two cells beside it, and the cell's return is spread uniformly over its displaced interval
@@ -11,18 +11,20 @@
  * The tensor version runs this as about twenty passes over the grid and four scatters. Here a
  * row of cells is worked out (one vectorised loop) and deposited (one scalar loop) before the
  * next, and the deposits land within a few tens of rows of it, in the core's cache.
- * The elementwise steps are those of the tensor version, in its order and precision (C11
- * contracts no multiply-add); the deposits and the running sum add in another order, so the two
- * differ by float rounding. Each range line's totals are summed in double precision.
+ * The elementwise steps are those of the tensor version, in its order and precision (built with
+ * -ffp-contract=off: no multiply-add), so the shares are its shares to the bit (a zero's sign
+ * aside); the deposits and the running sum add in another order, so the two differ by float
+ * rounding. Each range line's totals are summed in double precision.
  *
  * An edge whose magnitude reaches 2^40 cells, or that is not finite, is found from its exponent
  * bits (a float comparison there would keep the loop from being vectorised); its shares are
- * worked out from zero instead, so no conversion overflows, and the kernel returns 2, leaving
- * the caller to run the tensor version (which raises for a shift that is not finite). It returns 1
- * where it could not allocate its rows of scratch, and 0 once done.
+ * worked out from zero instead, so no conversion overflows, and the kernel returns 2 (the
+ * caller refuses the shift). It returns 1 where it could not allocate its rows of scratch, and 0
+ * once done.
  *
  * The entry points check nothing else: the caller (wakeml/physics/bunching_native.py) passes
- * contiguous (images, rows, columns) arrays of one precision, rows >= 1 and columns >= 1.
+ * contiguous (images, rows, columns) arrays of one precision, rows >= 1 and 1 <= columns <= 2^22
+ * (so that an edge below 2^40 times the columns, a flat index, stays below 2^62).
  */
 #include <stdint.h>
 #include <stdlib.h>

@@ -82,8 +82,8 @@ def _deposited(rows: int, edges: list[Tensor], shares: list[Tensor]) -> Tensor:
     Raises:
         ValueError: a shift that is not finite, which would index nowhere.
     """
-    lowest = float(edges[0].amin())
-    highest = float(edges[-1].amax()) + 1.0  # the upper share's edge
+    lowest = float(edges[0].detach().amin())  # whole numbers: no gradient to keep
+    highest = float(edges[-1].detach().amax()) + 1.0  # the upper share's edge
     if not (math.isfinite(lowest) and math.isfinite(highest)):
         raise ValueError("velocity bunching: an azimuth shift is not finite")
     below = max(0, -int(lowest))

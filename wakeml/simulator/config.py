@@ -261,14 +261,15 @@ class SimConfig:
             the n x n grid, the quickest) or ``wavenumber`` (each Fourier bin keyed by its
             wavenumber, so every grid size over one scene draws the same sea and presets
             can be compared pixel by pixel; about 10x the cost of the draw).
-        compile: fuse the per-pixel work of the facet NRCS, velocity bunching, the speckle
-            and thermal noise and the median filter with ``torch.compile``
+        compile: fuse the per-pixel work of the facet NRCS, velocity bunching (where it does
+            not run in C, ``native``), the speckle and thermal noise and the median filter with
+            ``torch.compile``
             (``wakeml.simulator.kernels``): a few seconds of compilation once per process
             (cached on disk across processes), then several times quicker. Off, every stage
             runs eagerly; the two agree to float rounding.
         native: run velocity bunching by its C kernel (``wakeml.native``, built on first use
-            with the machine's C compiler), about a third of the time of its tensor
-            operations; false, or where no compiler built it, the tensor operations run. The
+            with the machine's C compiler), 0.4 times the time of its tensor operations on
+            one thread; false, or where no compiler built it, the tensor operations run. The
             two agree to float rounding. The median filter has its own switch,
             ``sim.components.median.native``.
         reuse_memory: keep freed memory in the process's heap for reuse rather than return it
