@@ -39,7 +39,11 @@ import stat
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any, TypeVar
+
+K = TypeVar("K")
 
 FLAGS = ("-O3", "-fno-fast-math", "-ffp-contract=off", "-std=c11", "-shared", "-fPIC")
 """Flags of every build (IEEE rules kept: the median relies on NaN comparing unequal to itself,
@@ -137,6 +141,45 @@ def library(name: str) -> ctypes.CDLL | None:
         return None
 
 
+def checked_functions(
+    name: str,
+    signatures: Mapping[K, tuple[str, Sequence[Any]]],
+    self_test: Callable[[dict[K, Callable[..., int]]], str | None],
+    what: str,
+) -> dict[K, Callable[..., int]] | None:
+    """The C functions of ``name``'s library, each returning an ``int``, once ``self_test`` finds
+    nothing wrong with them.
+
+    Args:
+        name: the library (``library(name)``).
+        signatures: per key (a dtype, say), the function's symbol and its ctypes argument types.
+        self_test: what the functions get wrong, in words that follow ``what``, or None.
+        what: the kernel, as the warning names it ("the median's C kernel").
+
+    Returns:
+        The functions by key; None where the library is not available, or (with one
+        ``RuntimeWarning``) where the self-test found something wrong.
+    """
+    loaded = library(name)
+    if loaded is None:
+        return None
+    functions: dict[K, Callable[..., int]] = {}
+    for key, (symbol, argtypes) in signatures.items():
+        function = getattr(loaded, symbol)
+        function.restype = ctypes.c_int
+        function.argtypes = list(argtypes)
+        functions[key] = function
+    problem = self_test(functions)
+    if problem:
+        warnings.warn(
+            f"wakeml.native: {what} {problem}; its tensor operations run instead",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return None
+    return functions
+
+
 def build(name: str, directory: Path | None = None) -> Path:
     """Compile ``<name>.c`` into ``directory`` (default ``cache_dir()``) unless built already.
 
@@ -224,6 +267,7 @@ __all__ = [
     "BuildError",
     "build",
     "cache_dir",
+    "checked_functions",
     "compiler",
     "enabled",
     "library",

@@ -34,26 +34,21 @@
 #define F32_LIMIT_EXPONENT (127u + 40u)
 #define F64_LIMIT_EXPONENT (1023u + 40u)
 
-/* x where |x| < 2^40, else 0; *far set to 1 for the others. */
-static inline float near_f32(float x, uint32_t *far) {
-    uint32_t bits;
-    memcpy(&bits, &x, sizeof bits);
-    const uint32_t beyond = ((bits >> 23) & 0xFFu) >= F32_LIMIT_EXPONENT;
-    *far |= beyond;
-    bits &= beyond - 1u;
-    memcpy(&x, &bits, sizeof bits);
-    return x;
-}
+/* x where |x| < 2^40, else 0, with *far set to 1: read off the exponent bits of x (a U as wide
+ * as T), whose biased exponent sits above BITS mantissa bits under MASK. */
+#define DEFINE_NEAR(T, U, BITS, MASK, LIMIT, SUFFIX)                                               \
+    static inline T near_##SUFFIX(T x, uint32_t *far) {                                            \
+        U bits;                                                                                    \
+        memcpy(&bits, &x, sizeof bits);                                                            \
+        const U beyond = ((bits >> BITS) & MASK) >= LIMIT;                                         \
+        *far |= (uint32_t)beyond;                                                                  \
+        bits &= beyond - 1u;                                                                       \
+        memcpy(&x, &bits, sizeof bits);                                                            \
+        return x;                                                                                  \
+    }
 
-static inline double near_f64(double x, uint32_t *far) {
-    uint64_t bits;
-    memcpy(&bits, &x, sizeof bits);
-    const uint64_t beyond = ((bits >> 52) & 0x7FFu) >= F64_LIMIT_EXPONENT;
-    *far |= (uint32_t)beyond;
-    bits &= beyond - 1u;
-    memcpy(&x, &bits, sizeof bits);
-    return x;
-}
+DEFINE_NEAR(float, uint32_t, 23, 0xFFu, F32_LIMIT_EXPONENT, f32)
+DEFINE_NEAR(double, uint64_t, 52, 0x7FFu, F64_LIMIT_EXPONENT, f64)
 
 /* A flat index of the bins (row * columns + column) wrapped onto [0, size), size = rows * columns:
  * the row taken modulo the rows, the column kept. A compare or two within a period of the grid,

@@ -22,7 +22,6 @@ takes the tensor version. Once built it is checked against the tensor version on
 
 import ctypes
 import functools
-import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -41,28 +40,15 @@ then stay below 2^62; wider ones take the tensor version."""
 
 @functools.cache
 def _kernels() -> dict[torch.dtype, Callable[..., int]] | None:
-    library = native.library("bunching")
-    if library is None:
-        return None
-    kernels = {}
     pointer, count = ctypes.c_void_p, ctypes.c_int64
-    for dtype, name, real in (
-        (torch.float32, "wakeml_bunching_f32", ctypes.c_float),
-        (torch.float64, "wakeml_bunching_f64", ctypes.c_double),
-    ):
-        kernel = getattr(library, name)
-        kernel.restype = ctypes.c_int
-        kernel.argtypes = [pointer, pointer, pointer, count, count, count, real, real]
-        kernels[dtype] = kernel
-    problem = _self_test(kernels)
-    if problem:
-        warnings.warn(
-            f"wakeml.native: velocity bunching's C kernel {problem}; its tensor operations run instead",
-            RuntimeWarning,
-            stacklevel=2,
+    signatures = {
+        dtype: (f"wakeml_bunching_{suffix}", [pointer, pointer, pointer, count, count, count, real, real])
+        for dtype, suffix, real in (
+            (torch.float32, "f32", ctypes.c_float),
+            (torch.float64, "f64", ctypes.c_double),
         )
-        return None
-    return kernels
+    }
+    return native.checked_functions("bunching", signatures, _self_test, "velocity bunching's C kernel")
 
 
 def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
@@ -137,13 +123,7 @@ def _check(sigma: Tensor, displacement: Tensor, spacing: float) -> None:
 def native_velocity_bunching(sigma: Tensor, displacement: Tensor, spacing: float) -> Tensor:
     """``wakeml.physics.bunching.velocity_bunching``, by the C kernel where it ``applies``.
 
-    Args:
-        sigma: (B, Nx, Ny) return per cell (any linear unit).
-        displacement: (B, Nx, Ny) azimuth shift xi [m].
-        spacing: grid spacing [m].
-
-    Returns:
-        (B, Nx, Ny) bunched return per cell, in the unit and dtype of ``sigma``.
+    Takes and returns what the tensor version does.
 
     Raises:
         ValueError: tensors of other shapes, a spacing that is not positive and finite, or a

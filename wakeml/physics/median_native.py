@@ -24,7 +24,6 @@ infinities and a NaN before it is used (a compiler whose defaults drop IEEE rule
 import ctypes
 import functools
 import threading
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -119,25 +118,13 @@ def _schedule(size: int) -> NativeSchedule:
 
 @functools.cache
 def _kernels() -> dict[torch.dtype, Callable[..., int]] | None:
-    library = native.library("median")
-    if library is None:
-        return None
-    kernels = {}
     pointer, count = ctypes.c_void_p, ctypes.c_int64
-    for dtype, name in ((torch.float32, "wakeml_median_plan_f32"), (torch.float64, "wakeml_median_plan_f64")):
-        kernel = getattr(library, name)
-        kernel.restype = ctypes.c_int
-        kernel.argtypes = [pointer, pointer, *[count] * 6, *[pointer] * 5, count, count, pointer]
-        kernels[dtype] = kernel
-    problem = _self_test(kernels)
-    if problem:
-        warnings.warn(
-            f"wakeml.native: the median's C kernel {problem}; its tensor operations run instead",
-            RuntimeWarning,
-            stacklevel=2,
-        )
-        return None
-    return kernels
+    argtypes = [pointer, pointer, *[count] * 6, *[pointer] * 5, count, count, pointer]
+    signatures = {
+        torch.float32: ("wakeml_median_plan_f32", argtypes),
+        torch.float64: ("wakeml_median_plan_f64", argtypes),
+    }
+    return native.checked_functions("median", signatures, _self_test, "the median's C kernel")
 
 
 def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
