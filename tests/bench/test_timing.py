@@ -3,7 +3,9 @@ import itertools
 from wakeml.bench import timing
 
 
-def test_quickest_interleaved_times_each_in_turn_and_keeps_each_ones_quickest(monkeypatch):
+def test_quickest_interleaved_times_each_in_turn_from_a_rotating_start_and_keeps_each_ones_quickest(
+    monkeypatch,
+):
     clock = [0.0]
     monkeypatch.setattr(timing.time, "perf_counter", lambda: clock[0])
     calls: list[str] = []
@@ -15,8 +17,8 @@ def test_quickest_interleaved_times_each_in_turn_and_keeps_each_ones_quickest(mo
         clock[0] += next(durations[name])
 
     quickest = timing.quickest_interleaved({"a": lambda: call("a"), "b": lambda: call("b")}, repeats=3)
-    # One warm-up call each, then three rounds of a then b.
-    assert calls == ["a", "b"] + ["a", "b"] * 3
+    # One warm-up call each, then three rounds, each starting one further along.
+    assert calls == ["a", "b"] + ["a", "b"] + ["b", "a"] + ["a", "b"]
     # The warm-up calls (3.0 and 5.0) do not count: a then took 1, 2, 3 and b 7, 4, 5.
     assert quickest == {"a": 1.0, "b": 4.0}
     # One call alone: its warm-up takes a's next 1.0, then 2 and 3.

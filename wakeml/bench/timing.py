@@ -59,15 +59,21 @@ def quickest_interleaved(fns: Mapping[str, Callable[[], Any]], repeats: int) -> 
     Timed in turn rather than one after the other, a burst from another tenant falls on all
     of them alike, so their ratios are measured side by side (timed one block after another,
     one scene's quickest came out a third above the same scene's in a later block of one
-    run here).
+    run here). Each round starts one further along, so each is called after each of the others
+    alike: a call finds the caches holding the planes of the one before it, and in one fixed
+    order the first of every round came after the heaviest, a compiled batch (a `fast` scene
+    with velocity bunching in C then timed level with its tensor twin, where both in turn in
+    one process gave 0.87-0.93).
     """
     for fn in fns.values():
         fn()
-    times: dict[str, list[float]] = {name: [] for name in fns}
-    for _ in range(repeats):
-        for name, fn in fns.items():
+    names = list(fns)
+    times: dict[str, list[float]] = {name: [] for name in names}
+    for turn in range(repeats):
+        first = turn % len(names) if names else 0
+        for name in names[first:] + names[:first]:
             start = time.perf_counter()
-            fn()
+            fns[name]()
             times[name].append(time.perf_counter() - start)
     return {name: min(values) for name, values in times.items()}
 
