@@ -18,7 +18,7 @@ def test_quickest_interleaved_times_each_in_turn_from_a_rotating_start_and_keeps
 
     quickest = timing.quickest_interleaved({"a": lambda: call("a"), "b": lambda: call("b")}, repeats=3)
     # One warm-up call each, then three rounds, each starting one further along.
-    assert calls == ["a", "b"] + ["a", "b"] + ["b", "a"] + ["a", "b"]
+    assert calls == ["a", "b", "a", "b", "b", "a", "a", "b"]  # warm-ups; rounds a b, b a, a b
     # The warm-up calls (3.0 and 5.0) do not count: a then took 1, 2, 3 and b 7, 4, 5.
     assert quickest == {"a": 1.0, "b": 4.0}
     # One call alone: its warm-up takes a's next 1.0, then 2 and 3.

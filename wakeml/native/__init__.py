@@ -3,8 +3,10 @@
 Some per-pixel work is quicker as one loop in C than as tensor operations, compiled or
 not: the median filter's comparator network (``wakeml.physics.median``) keeps its live
 planes in the core's cache only when it runs row block by row block, which neither eager
-torch nor inductor does (docs/simulator.md, "Speckle and denoising"). Such a kernel is a C
-file in this package, with no dependency but the C library.
+torch nor inductor does (docs/simulator.md, "Speckle and denoising"), and velocity bunching
+(``wakeml.physics.bunching``) works out and deposits one row of cells at a time where tensor
+operations make twenty passes over the grid and four scatters ("Imaging"). Such a kernel is
+a C file in this package, with no dependency but the C library.
 
 ``library(name)`` compiles ``name.c`` once per machine into a shared library and loads it
 with ``ctypes``. The build is keyed by the source, the compiler and its version, the flags
