@@ -54,3 +54,15 @@ def _process_environment_restored():
 @pytest.fixture
 def small_sim() -> dict:
     return dict(SMALL_SIM)
+
+
+def refuse_fallback(monkeypatch: pytest.MonkeyPatch, module: object, fallback: str) -> None:
+    """Make ``module``'s C kernel the only way through: its fallback ``fallback`` (the torch
+    version it runs where the kernel does not apply) fails the test. The kernel is built and
+    checked against that fallback first, while the fallback still works."""
+
+    def refuse(*args: object) -> None:
+        raise AssertionError(f"{fallback} ran in place of the C kernel")
+
+    assert module.kernel_available()  # type: ignore[attr-defined]
+    monkeypatch.setattr(module, fallback, refuse)

@@ -4,6 +4,7 @@ import threading
 import pytest
 import torch
 
+from tests.conftest import refuse_fallback
 from wakeml import native
 from wakeml.physics import bunching_native
 from wakeml.physics.bunching import azimuth_displacement, velocity_bunching
@@ -19,12 +20,7 @@ SPACING = 1.875
 @pytest.fixture
 def c_only(monkeypatch):
     """The C kernel must bunch: its fallback to the tensor operations fails the test."""
-
-    def refuse(*args):
-        raise AssertionError("the tensor operations ran in place of the C kernel")
-
-    assert bunching_native.kernel_available()  # built and checked against the tensor version first
-    monkeypatch.setattr(bunching_native, "velocity_bunching", refuse)
+    refuse_fallback(monkeypatch, bunching_native, "velocity_bunching")
 
 
 def _grid(shape, dtype, shift_m, seed=0):

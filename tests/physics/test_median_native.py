@@ -6,6 +6,7 @@ import pytest
 import scipy.ndimage as ndimage
 import torch
 
+from tests.conftest import refuse_fallback
 from wakeml import native
 from wakeml.physics import median_native
 from wakeml.physics.denoise import Median, median_filter, pad_image
@@ -21,12 +22,7 @@ if native.compiler() is None or not native.enabled():
 @pytest.fixture
 def c_only(monkeypatch):
     """The C kernel must filter: its fallback to the tensor plan fails the test."""
-
-    def refuse(*args):
-        raise AssertionError("the tensor plan ran in place of the C kernel")
-
-    assert median_native.kernel_available()  # built and checked against the tensor plan first
-    monkeypatch.setattr(median_native, "run_median_plan", refuse)
+    refuse_fallback(monkeypatch, median_native, "run_median_plan")
 
 
 def _both(image: torch.Tensor, size: int, mode: str = "reflect") -> tuple[torch.Tensor, torch.Tensor]:
