@@ -1,6 +1,8 @@
 import math
+import multiprocessing
 import threading
 
+import numpy as np
 import pytest
 import torch
 
@@ -190,6 +192,23 @@ def test_a_kernel_that_gives_other_values_or_misses_a_far_edge_is_not_used():
         "gives other values than the tensor version in float64"
     )
     assert bunching_native._self_test(bunching_native._kernels()) is None
+
+
+def _bunched_in_a_child(queue) -> None:
+    sigma, shift = _grid((1, 60, 40), torch.float32, 9.0, seed=11)
+    queue.put(bunching_native.native_velocity_bunching(sigma, shift, SPACING).numpy())
+
+
+def test_a_forked_process_runs_the_loaded_kernel(c_only):
+    context = multiprocessing.get_context("fork")  # as a DataLoader's workers start
+    queue = context.Queue()
+    child = context.Process(target=_bunched_in_a_child, args=(queue,))
+    child.start()
+    result = queue.get(timeout=60)
+    child.join(timeout=60)
+    assert child.exitcode == 0
+    sigma, shift = _grid((1, 60, 40), torch.float32, 9.0, seed=11)
+    assert np.array_equal(result, bunching_native.native_velocity_bunching(sigma, shift, SPACING).numpy())
 
 
 def test_threads_bunch_at_once_without_sharing_scratch(c_only):
