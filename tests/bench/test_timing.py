@@ -1,9 +1,12 @@
 import itertools
+from collections import Counter
+
+import pytest
 
 from wakeml.bench import timing
 
 
-def test_quickest_interleaved_times_each_in_turn_from_a_rotating_start_and_keeps_each_ones_quickest(
+def test_quickest_interleaved_times_each_in_turn_in_balanced_orders_and_keeps_each_ones_quickest(
     monkeypatch,
 ):
     clock = [0.0]
@@ -17,12 +20,23 @@ def test_quickest_interleaved_times_each_in_turn_from_a_rotating_start_and_keeps
         clock[0] += next(durations[name])
 
     quickest = timing.quickest_interleaved({"a": lambda: call("a"), "b": lambda: call("b")}, repeats=3)
-    # One warm-up call each, then three rounds, each starting one further along.
+    # One warm-up call each, then three rounds in the balanced orders of two calls.
     assert calls == ["a", "b", "a", "b", "b", "a", "a", "b"]  # warm-ups; rounds a b, b a, a b
     # The warm-up calls (3.0 and 5.0) do not count: a then took 1, 2, 3 and b 7, 4, 5.
     assert quickest == {"a": 1.0, "b": 4.0}
     # One call alone: its warm-up takes a's next 1.0, then 2 and 3.
     assert timing.quickest_seconds(lambda: call("a"), repeats=2) == 2.0
+
+
+@pytest.mark.parametrize("count", [1, 2, 3, 5, 8])
+def test_each_call_follows_each_other_equally_often_over_the_balanced_rounds(count):
+    rounds = count if count % 2 == 0 else 2 * count
+    orders = timing.round_orders(count, rounds)
+    assert all(sorted(order) == list(range(count)) for order in orders)
+    follows = Counter((order[i], order[i + 1]) for order in orders for i in range(count - 1))
+    expected = {(a, b): 1 if count % 2 == 0 else 2 for a in range(count) for b in range(count) if a != b}
+    assert dict(follows) == expected
+    assert timing.round_orders(count, 2 * rounds) == orders + orders  # then repeated
 
 
 def test_machine_description_names_the_cpu_generation_and_the_vector_instructions(monkeypatch, tmp_path):

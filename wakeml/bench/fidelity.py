@@ -95,7 +95,7 @@ def bench_fidelity(
 
     Args:
         sim: simulator settings the configurations override.
-        repeats: timed repeats per cost (the median is kept).
+        repeats: timed repeats per cost (the quickest is kept).
         threads: CPU thread counts timed (None: all of torch's).
         gpu: a CUDA device to time as well (``gpu_label()``), or None.
     """

@@ -199,7 +199,7 @@ class FidelitySettings:
     """``fidelity``: cost against error per preset and wake solver, on the same seas.
 
     Attributes:
-        repeats: timed repeats per cost (the median is kept).
+        repeats: timed repeats per cost (the quickest is kept).
         threads: CPU thread counts timed (None: all of torch's).
         gpu: also time each configuration on the CUDA device, when there is one.
     """
@@ -396,7 +396,7 @@ class BenchSettings:
         scene: the scene the simulator's cost is measured on (its ship is replaced for the wakes).
         sim: the ``sim`` keys every section starts from (checked as a SimConfig).
         presets: fidelity presets of the simulator section, ``simulator.md`` (none skips it).
-        repeats: timed repeats per cost (the median is kept).
+        repeats: timed repeats per cost (the quickest is kept).
         threads: torch threads of the simulator, fidelity and stability sections.
         wakes: also time the wake solvers and a scene with a cached wake.
         compiled: also time each preset with ``sim.compile=true`` (its first call compiles).

@@ -52,6 +52,25 @@ def quickest_seconds(fn: Callable[[], Any], repeats: int) -> float:
     return quickest_interleaved({"": fn}, repeats)[""]
 
 
+def round_orders(count: int, rounds: int) -> list[list[int]]:
+    """The order of ``count`` calls in each of ``rounds`` rounds: the rows of Williams' balanced
+    Latin square (Williams 1949, Aust. J. Sci. Res. A 2(3)), repeated, in which over ``count``
+    rounds (``2 count`` where ``count`` is odd) each call comes right after each other one
+    equally often.
+
+    Its first row is 0, 1, count - 1, 2, count - 2, ...: the steps between neighbours are all
+    different modulo ``count``, so the rows it gives shifted by 1, 2, ... pair every two calls
+    once in each order.
+    """
+    if count < 1:
+        return [[] for _ in range(rounds)]
+    first = [0] + [(k + 1) // 2 if k % 2 else count - k // 2 for k in range(1, count)]
+    rows = [[(i + shift) % count for i in first] for shift in range(count)]
+    if count % 2:
+        rows += [row[::-1] for row in rows]
+    return [rows[turn % len(rows)] for turn in range(rounds)]
+
+
 def quickest_interleaved(fns: Mapping[str, Callable[[], Any]], repeats: int) -> dict[str, float]:
     """The quickest wall time [s] of each of ``fns`` over ``repeats`` rounds that call each once
     in turn, after one warm-up call of each.
@@ -59,22 +78,21 @@ def quickest_interleaved(fns: Mapping[str, Callable[[], Any]], repeats: int) -> 
     Timed in turn rather than one after the other, a burst from another tenant falls on all
     of them alike, so their ratios are measured side by side (timed one block after another,
     one scene's quickest came out a third above the same scene's in a later block of one
-    run here). Each round starts one further along, so each is called after each of the others
-    alike: a call finds the caches holding the planes of the one before it, and in one fixed
-    order the first of every round came after the heaviest, a compiled batch (a `fast` scene
-    with velocity bunching in C then timed level with its tensor twin, where both in turn in
-    one process gave 0.87-0.93).
+    run here). The rounds' orders are those of ``round_orders``, so each comes after each of
+    the others alike: a call finds the caches holding the planes of the one before it, and a
+    scene right after a compiled batch of 8 was the slowest (in one fixed order, the eager
+    `fast` scene always came after it, and took 9.42 ms at best where one round after a single
+    compiled scene gave 7.84 ms, in the same quiet half hour).
     """
     for fn in fns.values():
         fn()
     names = list(fns)
     times: dict[str, list[float]] = {name: [] for name in names}
-    for turn in range(repeats):
-        first = turn % len(names) if names else 0
-        for name in names[first:] + names[:first]:
+    for order in round_orders(len(names), repeats):
+        for index in order:
             start = time.perf_counter()
-            fns[name]()
-            times[name].append(time.perf_counter() - start)
+            fns[names[index]]()
+            times[names[index]].append(time.perf_counter() - start)
     return {name: min(values) for name, values in times.items()}
 
 

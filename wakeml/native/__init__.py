@@ -18,8 +18,9 @@ workers) never load a half-written file. A kernel holds no lock and starts no th
 forked process may call it.
 
 Where no compiler works (or it takes over ``COMPILE_TIMEOUT_S``), ``library`` returns None
-with one warning, and under ``WAKEML_NATIVE=0`` silently; the callers then run their torch
-kernels, which give the same values.
+with one warning per kernel, and under ``WAKEML_NATIVE=0`` silently; the callers then run
+their torch kernels, which give the same values (the median's) or the same to float rounding
+(velocity bunching's, whose deposits add in another order).
 
 Environment:
     WAKEML_NATIVE: ``0`` turns the C kernels off.
@@ -122,8 +123,8 @@ class BuildError(RuntimeError):
 def library(name: str) -> ctypes.CDLL | None:
     """The loaded C library of ``wakeml/native/<name>.c``, built if no cached build fits.
 
-    Returns None, with one ``RuntimeWarning``, where the kernels are turned off or the
-    build fails; the caller then runs its torch kernels.
+    Returns None where the kernels are turned off (``WAKEML_NATIVE=0``, silently) or, with one
+    ``RuntimeWarning``, where the build fails; the caller then runs its torch kernels.
     """
     if not enabled():
         return None
