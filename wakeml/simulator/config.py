@@ -265,8 +265,8 @@ class SimConfig:
             not run in C, ``native``), the speckle and thermal noise and the median filter with
             ``torch.compile``
             (``wakeml.simulator.kernels``): a few seconds of compilation once per process
-            (cached on disk across processes), then 0.86-0.87 of the eager time at ``fast``
-            and ``standard`` and 0.52 at ``reference`` (one thread, README's cost table). Off,
+            (cached on disk across processes), then about 0.9 of the eager time at ``fast``
+            and ``standard`` and about half at ``reference`` (one thread, README's cost table). Off,
             every stage runs eagerly; the two agree to float rounding.
         native: run velocity bunching by its C kernel (``wakeml.native``, built on first use
             with the machine's C compiler), 0.4 times the time of its tensor operations on
