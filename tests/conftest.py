@@ -1,6 +1,10 @@
-"""Shared fixtures: small, fast simulator settings for the suite; how many workers run it."""
+"""Shared fixtures and helpers: small, fast simulator settings for the suite; how many workers
+run it; a C kernel made the only way through; what a forked child returns."""
 
+import multiprocessing
 import os
+from collections.abc import Callable
+from typing import Any
 
 import pytest
 import torch
@@ -66,3 +70,16 @@ def refuse_fallback(monkeypatch: pytest.MonkeyPatch, module: object, fallback: s
 
     assert module.kernel_available()  # type: ignore[attr-defined]
     monkeypatch.setattr(module, fallback, refuse)
+
+
+def put_by_a_forked_child(target: Callable[[Any], None]) -> Any:
+    """What ``target(queue)`` puts on its queue when run in a forked child process, as a
+    DataLoader forks its workers; the child must exit cleanly."""
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=target, args=(queue,))
+    child.start()
+    result = queue.get(timeout=60)
+    child.join(timeout=60)
+    assert child.exitcode == 0
+    return result

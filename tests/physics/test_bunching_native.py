@@ -1,12 +1,11 @@
 import math
-import multiprocessing
 import threading
 
 import numpy as np
 import pytest
 import torch
 
-from tests.conftest import refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback
 from wakeml import native
 from wakeml.physics import bunching_native
 from wakeml.physics.bunching import azimuth_displacement, velocity_bunching
@@ -200,13 +199,7 @@ def _bunched_in_a_child(queue) -> None:
 
 
 def test_a_forked_process_runs_the_loaded_kernel(c_only):
-    context = multiprocessing.get_context("fork")  # as a DataLoader's workers start
-    queue = context.Queue()
-    child = context.Process(target=_bunched_in_a_child, args=(queue,))
-    child.start()
-    result = queue.get(timeout=60)
-    child.join(timeout=60)
-    assert child.exitcode == 0
+    result = put_by_a_forked_child(_bunched_in_a_child)
     sigma, shift = _grid((1, 60, 40), torch.float32, 9.0, seed=11)
     assert np.array_equal(result, bunching_native.native_velocity_bunching(sigma, shift, SPACING).numpy())
 

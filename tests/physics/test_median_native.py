@@ -1,4 +1,3 @@
-import multiprocessing
 import threading
 
 import numpy as np
@@ -6,7 +5,7 @@ import pytest
 import scipy.ndimage as ndimage
 import torch
 
-from tests.conftest import refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback
 from wakeml import native
 from wakeml.physics import median_native
 from wakeml.physics.denoise import Median, median_filter, pad_image
@@ -198,13 +197,7 @@ def _filtered_in_a_child(queue):
 
 def test_a_forked_process_runs_the_loaded_kernel():
     assert median_native.kernel_available()  # loaded in this process before the fork
-    context = multiprocessing.get_context("fork")
-    queue = context.Queue()
-    child = context.Process(target=_filtered_in_a_child, args=(queue,))
-    child.start()
-    result = queue.get(timeout=60)
-    child.join(timeout=60)
-    assert child.exitcode == 0
+    result = put_by_a_forked_child(_filtered_in_a_child)
     image = torch.rand(1, 64, 64, generator=torch.Generator().manual_seed(9))
     assert np.array_equal(result, median_filter(image, 5, native=False).numpy())
 
