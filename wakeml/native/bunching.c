@@ -1,4 +1,6 @@
-/* Velocity bunching (wakeml/physics/bunching.py, velocity_bunching), a row of cells at a time.
+/* Velocity bunching (R12, docs/physics.md §4.4; wakeml/physics/bunching.py, velocity_bunching),
+ * a row of cells at a time. Shifts are in metres, positions in cells: half_per_spacing is
+ * 1 / (2 spacing) [1/m], min_width [cells].
  *
  * Cell i of a range line spans the edges i and i + 1; each edge moves by the mean shift of the
  * two cells beside it, and the cell's return is spread uniformly over its displaced interval

@@ -58,10 +58,10 @@ def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
     generator = torch.Generator().manual_seed(0)
     sigma = torch.rand(2, 23, 7, generator=generator, dtype=torch.float64)
     normals = torch.randn(2, 23, 7, generator=generator, dtype=torch.float64)
+    cases = [(shift, velocity_bunching(sigma, shift, 1.5)) for shift in (0.4 * normals, 40.0 * normals)]
     for dtype, kernel in kernels.items():
-        for shift in (0.4 * normals, 40.0 * normals):
+        for shift, expected in cases:
             status, out = _run(kernel, sigma.to(dtype), shift.to(dtype), 1.5)
-            expected = velocity_bunching(sigma, shift, 1.5)
             tolerance = 1e-4 if dtype == torch.float32 else 1e-10
             if status != _DONE or not torch.allclose(out.double(), expected, rtol=0.0, atol=tolerance):
                 return f"gives other values than the tensor version in {str(dtype).replace('torch.', '')}"
