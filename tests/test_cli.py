@@ -166,7 +166,7 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
     assert (
         "compiled_scene_ms" in text
         and "every_facet_scene_ms" in text
-        and "tensor_bunching_scene_ms" in text
+        and "native_off_scene_ms" in text
         and "new_heading_ms" in text
         and "batch_8_ms_per_scene" in text
         and "compiled_batch_8_ms_per_scene" in text

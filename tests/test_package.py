@@ -64,4 +64,5 @@ def test_the_wheel_ships_the_configs(tmp_path):
         "wakeml/configs/scene/default.yaml",
         "wakeml/native/median.c",  # the C kernels are built from their sources where they run
         "wakeml/native/bunching.c",
+        "wakeml/native/speckle.c",
     } <= names

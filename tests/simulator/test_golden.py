@@ -6,9 +6,10 @@ torch version and one thread are part of the record) the layers must be bitwise 
 restructuring that claims to preserve behaviour is held to that. Elsewhere floating-point
 kernels may round differently, so the statistics are compared to float32 precision instead.
 
-The record is of velocity bunching's tensor operations (``sim.native=false``): the default, its
-C kernel (``wakeml.physics.bunching_native``), adds its deposits in another order, so its layers
-are held to the record's statistics at float32 precision on every machine.
+The record is of the tensor operations (``sim.native=false``): by default velocity bunching's C
+kernel (``wakeml.physics.bunching_native``) adds its deposits in another order, and the speckle's
+(``wakeml.physics.speckle_native``) reads its draws from other tables, so the default's layers are
+held to the record's statistics at float32 precision on every machine.
 
 Record again (only after a change that is meant to alter the numbers) with::
 
@@ -26,7 +27,7 @@ import pytest
 import torch
 
 from wakeml import LAYERS, Scene, SimConfig, native
-from wakeml.physics import bunching_native
+from wakeml.physics import bunching_native, speckle_native
 from wakeml.simulator import SarSimulator
 
 RECORD = Path(__file__).parent / "golden" / "layers.json"
@@ -100,7 +101,8 @@ def test_golden_layers_are_unchanged(layers):
 
 
 def test_the_default_c_kernel_gives_the_golden_layers_to_float32_precision():
-    assert bunching_native.kernel_available() == (native.compiler() is not None and native.enabled())
+    built = native.compiler() is not None and native.enabled()
+    assert bunching_native.kernel_available() == built and speckle_native.kernel_available() == built
     _compare(_layers(native=True), json.loads(RECORD.read_text()), bitwise=False)
 
 

@@ -1,4 +1,5 @@
-"""sim.native: velocity bunching by its C kernel gives the tensor operations' layers to float rounding."""
+"""sim.native: velocity bunching and the speckle by their C kernels give the tensor operations' layers
+to float rounding."""
 
 import pytest
 import torch
@@ -8,13 +9,16 @@ from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, 
 from wakeml import SarSimulator, native
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
-from wakeml.physics import bunching_native
+from wakeml.physics import bunching_native, speckle_native
+
+NO_BUNCHING = {**SMALL_SIM, "radar": {"velocity_bunching": False}}
 
 
 @pytest.mark.parametrize("compile", [False, True], ids=["eager", "compiled"])
 def test_the_c_kernels_layers_equal_the_tensor_ones_within_the_float32_tolerance(compile):
     # Where a compiler works the kernel must be built, or this compares the tensors with themselves.
-    assert bunching_native.kernel_available() == (native.compiler() is not None and native.enabled())
+    built = native.compiler() is not None and native.enabled()
+    assert bunching_native.kernel_available() == built and speckle_native.kernel_available() == built
     tensors = SarSimulator({**SMALL_SIM, "compile": compile, "native": False}).simulate(SCENES)
     kernel = SarSimulator({**SMALL_SIM, "compile": compile, "native": True}).simulate(SCENES)
     for name, reference in tensors.items():
@@ -41,3 +45,34 @@ def test_sim_native_chooses_who_bunches(monkeypatch, native):
 def test_no_bunching_no_kernel(monkeypatch):
     monkeypatch.setattr(bunching_native, "native_velocity_bunching", lambda *a: pytest.fail("bunched"))
     SarSimulator({**SMALL_SIM, "radar": {"velocity_bunching": False}}).simulate(SCENES[1])
+
+
+@pytest.mark.parametrize("native", [True, False])
+@pytest.mark.parametrize("compile", [False, True], ids=["eager", "compiled"])
+def test_sim_native_chooses_who_draws_the_speckle(monkeypatch, native, compile):
+    calls = []
+    kernel = speckle_native.native_speckled_intensity
+
+    def recorded(*args):
+        calls.append(args[0].shape)
+        return kernel(*args)
+
+    monkeypatch.setattr(speckle_native, "native_speckled_intensity", recorded)
+    SarSimulator({**SMALL_SIM, "native": native, "compile": compile}).simulate(SCENES)
+    expected = native and speckle_native.kernel_available()
+    assert calls if expected else not calls
+
+
+def test_the_speckle_kernel_changes_a_noisy_pixel_by_float32_rounding_at_most():
+    # With bunching off, the speckle's draws are all that sim.native changes.
+    tensors = SarSimulator({**NO_BUNCHING, "native": False}).simulate(SCENES)
+    kernel = SarSimulator({**NO_BUNCHING, "native": True}).simulate(SCENES)
+    assert torch.equal(kernel["intensity"], tensors["intensity"])
+    noisy, reference = kernel["noisy_intensity"], tensors["noisy_intensity"]
+    # A factor or the noise rounded to its float32 neighbour, and the sum rounded after them.
+    torch.testing.assert_close(noisy, reference, rtol=5e-7, atol=0.0, equal_nan=True)
+
+
+def test_a_float64_scene_keeps_the_tensor_draws(monkeypatch):
+    monkeypatch.setattr(speckle_native, "native_speckled_intensity", lambda *a: pytest.fail("drawn in C"))
+    SarSimulator({**NO_BUNCHING, "precision": "float64"}).simulate(SCENES[1])

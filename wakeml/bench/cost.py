@@ -22,7 +22,7 @@ from wakeml import plugins
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.timing import once_seconds, quickest_interleaved, quickest_seconds
 from wakeml.errors import ParameterError
-from wakeml.physics import bunching_native, median_native
+from wakeml.physics import bunching_native, median_native, speckle_native
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
 from wakeml.simulator import FIDELITY_PRESETS, SarSimulator, SimConfig
@@ -92,7 +92,7 @@ def bench_preset(
     repeats = max(3, repeats // 5) if heavy else repeats
     cold_simulator = SarSimulator({**settings, "cache_size": 0})
     # Every column timed in turn: the scene, a batch, the scene uncached, its every-facet,
-    # tensor-bunching and compiled twins and the FFT floor.
+    # native-off and compiled twins and the FFT floor.
     timed: dict[str, Callable[[], Any]] = {
         "warm": one_scene,
         "batch": lambda: simulator.simulate(
@@ -104,9 +104,11 @@ def bench_preset(
     if config.resolved_facet_table:
         direct_simulator = SarSimulator({**settings, "facet_table": 0})
         timed["every_facet"] = lambda: one_scene(direct_simulator, record=False)
-    if config.native and config.radar.bunches and bunching_native.kernel_available():
+    if config.native and (
+        (config.radar.bunches and bunching_native.kernel_available()) or speckle_native.kernel_available()
+    ):
         tensor_simulator = SarSimulator({**settings, "native": False})
-        timed["tensor_bunching"] = lambda: one_scene(tensor_simulator, record=False)
+        timed["native_off"] = lambda: one_scene(tensor_simulator, record=False)
     first_call = math.nan
     if compiled:
         fused_simulator = SarSimulator({**settings, "compile": True})
@@ -120,7 +122,7 @@ def bench_preset(
     warm, batch, cold, floor = (quickest[name] for name in ("warm", "batch", "cold", "floor"))
     every_facet, fused = quickest.get("every_facet", math.nan), quickest.get("fused", math.nan)
     fused_batch = quickest.get("fused_batch", math.nan)
-    tensor_bunching = quickest.get("tensor_bunching", math.nan)
+    native_off = quickest.get("native_off", math.nan)
     stages = {s: min(v) for s, v in stage_times.items()}
     return {
         "preset": preset,
@@ -128,7 +130,7 @@ def bench_preset(
         "precision": str(config.dtype).replace("torch.", ""),
         "scene_ms": warm * 1e3,
         "every_facet_scene_ms": every_facet * 1e3,
-        "tensor_bunching_scene_ms": tensor_bunching * 1e3,
+        "native_off_scene_ms": native_off * 1e3,
         "compiled_scene_ms": fused * 1e3,
         "compile_first_call_s": first_call,
         f"batch_{BATCH}_ms_per_scene": batch / BATCH * 1e3,
@@ -296,8 +298,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -
         "machine, the call its other tenants disturbed least), spectra cached "
         "(they depend on wind and incidence, not on the seed), every stage eager; every_facet_scene_ms: the "
         "same with sim.facet_table=0 (every pixel's facet evaluated, not read from the table); "
-        "tensor_bunching_scene_ms: the same with sim.native=false (velocity bunching as tensor operations, "
-        "not its C kernel); "
+        "native_off_scene_ms: the same with sim.native=false (velocity bunching and, in float32, the "
+        "speckle's draws as tensor operations, not their C kernels); "
         "compiled_scene_ms: the "
         "same with sim.compile=true (the per-pixel work fused by torch.compile), once compile_first_call_s "
         f"(compilation included, from the on-disk cache if an earlier process filled it) is paid; "

@@ -59,6 +59,27 @@ _LOGIT_LIMIT = math.log(2.0**53 - 1.0)
 
 
 @dataclass(frozen=True)
+class QuantileLaw:
+    """A unit-mean law whose quantile function Q a table holds: ``"gamma"``, Gamma(shape a, rate a)
+    with a = ``parameter``, or ``"k_one_look"``, K intensity of one look and texture nu = ``parameter``.
+
+    It evaluates ln Q exactly (to float64 rounding) wherever a table needs nodes: the logit
+    table here and the binade table of ``wakeml.physics.binade_quantile``.
+    """
+
+    name: str
+    parameter: float
+
+    def log_quantile(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ln Q(u) and ln(Q p(Q)) at s = logit(u) = ln u - ln(1 - u), p the law's density."""
+        if self.name == "gamma":
+            return gamma_log_quantile(self.parameter, s)
+        if self.name == "k_one_look":
+            return k_one_look_log_quantile(self.parameter, s)
+        raise ParameterError(f"quantile law {self.name!r}: expected 'gamma' or 'k_one_look'")
+
+
+@dataclass(frozen=True)
 class QuantileTable:
     """ln Q(u) of a positive variable, as a cubic per interval in s = logit(u) = ln u - ln(1 - u).
 
@@ -74,11 +95,13 @@ class QuantileTable:
             of each interval, a row per power: four gathers from contiguous rows, and the
             evaluation then takes 0.7 times as long as with one gather of a sample's four
             and strided arithmetic after it (measured at 294^2).
+        law: the law tabulated, where known (the tables built here know theirs).
     """
 
     start: float
     step: float
     coefficients: Tensor
+    law: QuantileLaw | None = field(default=None, compare=False)
     _on_device: dict[str, Tensor] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def coefficients_on(self, device: torch.device) -> Tensor:
@@ -128,29 +151,43 @@ def _logit_nodes(nodes: int) -> np.ndarray:
     return np.linspace(-_LOGIT_LIMIT, _LOGIT_LIMIT, nodes)
 
 
-def _hermite_table(s: np.ndarray, log_q: np.ndarray, log_q_density: np.ndarray) -> QuantileTable:
-    """The ``QuantileTable`` through ln Q at the nodes ``s``, with the exact slopes
-    d ln Q / ds = u (1 - u) / (Q p(Q)) from ln(Q p(Q)) (``log_q_density``)."""
+def hermite_cubics(values: np.ndarray, start_slopes: np.ndarray, end_slopes: np.ndarray) -> np.ndarray:
+    """(4, intervals) coefficients c0..c3 of the cubic Hermite interpolant c0 + c1 r + c2 r^2 + c3 r^3,
+    r in [0, 1) across each interval, through ``values`` at the nodes, with the slopes per unit
+    of r at each interval's start and end."""
+    f0, f1, d0, d1 = values[:-1], values[1:], start_slopes, end_slopes
+    return np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1))
+
+
+def _hermite_table(law: QuantileLaw, nodes: int) -> QuantileTable:
+    """The ``QuantileTable`` of ``law`` through ln Q at ``nodes`` evenly spaced s, with the exact
+    slopes d ln Q / ds = u (1 - u) / (Q p(Q)) from ln(Q p(Q))."""
+    s = _logit_nodes(nodes)
+    log_q, log_q_density = law.log_quantile(s)
     step = float(s[1] - s[0])
     slope = np.exp(special.log_expit(s) + special.log_expit(-s) - log_q_density) * step
-    f0, f1, d0, d1 = log_q[:-1], log_q[1:], slope[:-1], slope[1:]
-    coefficients = np.stack((f0, d0, 3.0 * (f1 - f0) - 2.0 * d0 - d1, 2.0 * (f0 - f1) + d0 + d1))
-    return QuantileTable(float(s[0]), step, torch.from_numpy(coefficients))
+    return QuantileTable(
+        float(s[0]), step, torch.from_numpy(hermite_cubics(log_q, slope[:-1], slope[1:])), law
+    )
 
 
-@functools.cache
-def gamma_quantile_table(concentration: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
-    """The ``QuantileTable`` of Gamma(shape a, rate a), a = ``concentration``, built once per shape,
-    from scipy's inverse incomplete gamma functions; p(x) = a^a x^(a-1) e^(-a x) / Gamma(a)."""
+def gamma_log_quantile(concentration: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ln Q and ln(Q p(Q)) of Gamma(shape a, rate a), a = ``concentration``, at s = logit(u), from
+    scipy's inverse incomplete gamma functions; p(x) = a^a x^(a-1) e^(-a x) / Gamma(a)."""
     a = concentration
-    s = _logit_nodes(nodes)
     q = np.empty_like(s)
     lower = s <= 0
     q[lower] = special.gammaincinv(a, special.expit(s[lower])) / a
     q[~lower] = special.gammainccinv(a, special.expit(-s[~lower])) / a
     log_q = np.log(q)
-    log_q_density = a * math.log(a) + a * log_q - a * q - math.lgamma(a)
-    return _hermite_table(s, log_q, log_q_density)
+    return log_q, a * math.log(a) + a * log_q - a * q - math.lgamma(a)
+
+
+@functools.cache
+def gamma_quantile_table(concentration: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
+    """The ``QuantileTable`` of Gamma(shape a, rate a), a = ``concentration``, built once per shape
+    (``gamma_log_quantile``)."""
+    return _hermite_table(QuantileLaw("gamma", concentration), nodes)
 
 
 SINGLE_DRAW_NU = (1.0, 30.0)
@@ -209,7 +246,24 @@ def _density_integral(low: np.ndarray, high: np.ndarray, nu: float) -> np.ndarra
 
 @functools.cache
 def k_quantile_table(nu: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
-    """The ``QuantileTable`` of unit-mean K intensity of one look and texture ``nu``, built once per nu.
+    """The ``QuantileTable`` of unit-mean K intensity of one look and texture ``nu``, built once per nu
+    (``k_one_look_log_quantile``).
+
+    Raises:
+        ParameterError: ``nu`` outside ``SINGLE_DRAW_NU``.
+    """
+    _check_single_draw_nu(nu)
+    return _hermite_table(QuantileLaw("k_one_look", nu), nodes)
+
+
+def _check_single_draw_nu(nu: float) -> None:
+    low_nu, high_nu = SINGLE_DRAW_NU
+    if not low_nu < nu <= high_nu:
+        raise ParameterError(f"nu = {nu!r}: the one-look K quantile table is for {low_nu} < nu <= {high_nu}")
+
+
+def k_one_look_log_quantile(nu: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """ln Q and ln(Q p(Q)) of unit-mean K intensity of one look and texture ``nu`` at s = logit(u).
 
     Above the median, ln Q solves ln P(I > Q) = ln(1 - u) from its closed form; below, the
     distribution function is the density integrated in ln I, panel by panel from far below the
@@ -219,10 +273,7 @@ def k_quantile_table(nu: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
     Raises:
         ParameterError: ``nu`` outside ``SINGLE_DRAW_NU``.
     """
-    low_nu, high_nu = SINGLE_DRAW_NU
-    if not low_nu < nu <= high_nu:
-        raise ParameterError(f"nu = {nu!r}: the one-look K quantile table is for {low_nu} < nu <= {high_nu}")
-    s = _logit_nodes(nodes)
+    _check_single_draw_nu(nu)
     lower = s <= 0
     log_q = np.empty_like(s)
     target = special.log_expit(-s[~lower])
@@ -246,7 +297,7 @@ def k_quantile_table(nu: float, nodes: int = QUANTILE_NODES) -> QuantileTable:
         short = np.log(cdf[panel] + _density_integral(start, mid, nu)) < target
         below, above = np.where(short, mid, below), np.where(short, above, mid)
     log_q[lower] = 0.5 * (below + above)
-    return _hermite_table(s, log_q, log_q + k_one_look_log_density(np.exp(log_q), nu))
+    return log_q, log_q + k_one_look_log_density(np.exp(log_q), nu)
 
 
 def _one_minus(uniform: Tensor) -> Tensor:
@@ -290,6 +341,11 @@ class Inversion:
     """
 
     table: QuantileTable | None = None
+
+    @property
+    def law(self) -> QuantileLaw | None:
+        """The law drawn: the exponential (Gamma(1, 1)) without a table, else the table's, if known."""
+        return QuantileLaw("gamma", 1.0) if self.table is None else self.table.law
 
     def __call__(self, uniform: Tensor) -> Tensor:
         """The samples of float64 ``uniform`` (left as it is), out of place for ``torch.compile``."""

@@ -18,6 +18,7 @@ import torch
 from torch import Tensor
 
 from wakeml import plugins
+from wakeml.physics import speckle_native
 from wakeml.physics.kelvin import Hull
 from wakeml.physics.resolution import resize_images
 from wakeml.physics.speckle import (
@@ -369,9 +370,17 @@ class SarSimulator:
         # On the image's scale: the NESZ over each scene's open-sea reference NRCS.
         mean = nesz / run.layers["reference_nrcs"] if nesz > 0.0 else None
         looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
-        inversions = self._fused_inversions()
-        if inversions is not None:
-            noisy = self._fused_speckle(intensity, scenes, mean, looks, inversions)
+        builtin = self._builtin_inversions()
+        noise = thermal_inversions(looks) if mean is not None else ()
+        fused_inversions = self._fused_inversions()
+        if builtin is not None and self.config.native and speckle_native.applies(intensity, builtin, noise):
+            by_binades = speckle_native.speckled_intensity_by_binades
+            noisy = self._speckle_from_uniforms(by_binades, intensity, scenes, mean, looks, builtin)
+        elif fused_inversions is not None:
+            assert self._speckled is not None
+            noisy = self._speckle_from_uniforms(
+                self._speckled, intensity, scenes, mean, looks, fused_inversions
+            )
         else:
             noisy = self.speckle(intensity, speckle_generators(scenes, self.device))
             if mean is not None:
@@ -381,18 +390,24 @@ class SarSimulator:
         if run.plan.keeps("noisy_intensity"):
             run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
 
-    def _fused_inversions(self) -> tuple[Inversion, ...] | None:
-        """The speckle model's draws where they run fused (``sim.compile``, and the model is a
-        ``KSpeckle`` or ``GammaSpeckle`` itself, not a plugin or a subclass with a ``__call__``
-        of its own), else None; taken anew whenever ``self.speckle`` has been replaced."""
-        if self._speckled is None or type(self.speckle) not in (KSpeckle, GammaSpeckle):
+    def _builtin_inversions(self) -> tuple[Inversion, ...] | None:
+        """The speckle model's draws where it is a ``KSpeckle`` or ``GammaSpeckle`` itself (not a
+        plugin, or a subclass with a ``__call__`` of its own), else None; taken anew whenever
+        ``self.speckle`` has been replaced."""
+        if type(self.speckle) not in (KSpeckle, GammaSpeckle):
             return None
         if self._inversions_of is not self.speckle:
             self._inversions_of, self._inversions = self.speckle, self.speckle.inversions
         return self._inversions
 
-    def _fused_speckle(
+    def _fused_inversions(self) -> tuple[Inversion, ...] | None:
+        """The speckle model's draws where they run fused (``sim.compile`` and a built-in model),
+        else None."""
+        return None if self._speckled is None else self._builtin_inversions()
+
+    def _speckle_from_uniforms(
         self,
+        speckled: Callable[..., Tensor],
         intensity: Tensor,
         scenes: list[Scene],
         mean: Tensor | None,
@@ -400,8 +415,9 @@ class SarSimulator:
         speckle: tuple[Inversion, ...],
     ) -> Tensor:
         """The speckle and thermal noise of ``_run_speckle`` from the same streams, drawn eagerly
-        and mapped to the noisy intensity by one compiled kernel."""
-        assert self._speckled is not None
+        and mapped to the noisy intensity by ``speckled`` in one go: the C kernel
+        (``wakeml.physics.speckle_native``, ``sim.native``) or one compiled kernel
+        (``sim.compile``)."""
         if len(scenes) != intensity.shape[0]:
             raise ValueError(f"{len(scenes)} scenes for a batch of {intensity.shape[0]} intensities")
         shape, device = tuple(intensity.shape[1:]), intensity.device
@@ -412,9 +428,9 @@ class SarSimulator:
                 inversion.table.coefficients_on(device)
         uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), device)
         if mean is None:
-            return self._speckled(intensity, uniforms, speckle)
+            return speckled(intensity, uniforms, speckle)
         noise_uniforms = draw_uniforms(shape, noise_generators(scenes, self.device), len(noise), device)
-        return self._speckled(intensity, uniforms, speckle, mean, noise_uniforms, noise)
+        return speckled(intensity, uniforms, speckle, mean, noise_uniforms, noise)
 
     def _run_denoise(self, run: _Run) -> None:
         noisy = run.noise_grid["noisy_intensity"]
