@@ -16,8 +16,10 @@ bits of a float64 number:
 torch's float64 uniforms are multiples of 2^-53, so x is 2^-53 or more, except for u = 0, which
 is read as 2^-53 (the logit table likewise reads it at its least node). Both tables pass through
 the law's exact values and slopes (``QuantileLaw.log_quantile``). The cubic of an interval of
-relative width h = 2^-``SUB_BITS`` errs by about h^4 |x^4 Q''''| / 384: below 1e-9 of Q for the
-laws here (tested against scipy: Gamma of shape 0.1 to 1000, one-look K of nu 1.5 to 30).
+relative width h = 2^-``SUB_BITS`` errs by about h^4 x^4 |d^4 Q / dx^4| / 384: within 2e-10 of Q
+for Gamma shapes from 0.5 and the one-look K laws (tested against scipy's gamma quantiles at
+shapes 0.5 to 1000, and the K laws' bisected ones at nu = 1.5 and 10), and 5e-8 at shape 0.1,
+whose lower tail rises as u^10.
 
 Layout, ``binade_table``: (4, 2 ``PER_SIDE``) float64, a row per power of r (the logit table's
 rows), the u < 1/2 side's intervals and then the other's, each ``BINADES`` binades of x from

@@ -261,8 +261,8 @@ class SimConfig:
             the n x n grid, the quickest) or ``wavenumber`` (each Fourier bin keyed by its
             wavenumber, so every grid size over one scene draws the same sea and presets
             can be compared pixel by pixel; about 10x the cost of the draw).
-        compile: fuse the per-pixel work of the facet NRCS, velocity bunching (where it does
-            not run in C, ``native``), the speckle and thermal noise and the median filter with
+        compile: fuse the per-pixel work of the facet NRCS, velocity bunching and the speckle
+            and thermal noise (where they do not run in C, ``native``) and the median filter with
             ``torch.compile``
             (``wakeml.simulator.kernels``): a few seconds of compilation once per process
             (cached on disk across processes), then about 0.9 of the eager time at ``fast``
