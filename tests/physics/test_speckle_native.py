@@ -181,7 +181,7 @@ def test_the_noise_takes_its_mean_uniforms_and_table_together():
     intensity, uniforms = torch.zeros(1, 4, 4), torch.zeros(1, 1, 4, 4, dtype=torch.float64)
     with pytest.raises(ValueError, match="together, or none"):
         speckle_native.native_speckled_intensity(intensity, uniforms, _tables(), torch.zeros(1, 1, 1))
-    with pytest.raises(ValueError, match="a mean per image"):
+    with pytest.raises(ValueError, match=r"a \(B, 1, 1\) mean"):
         speckle_native.native_speckled_intensity(
             intensity,
             uniforms,
@@ -256,3 +256,77 @@ def test_threads_draw_at_once(c_only):
     for thread in threads:
         thread.join()
     assert all(torch.equal(r, e) for r, e in zip(results, expected, strict=True))
+
+
+def test_off_the_uniforms_range_the_kernel_reads_the_nodes_its_tensor_arithmetic_reads(c_only):
+    specials = [-0.0, -0.5, -1e-300, 1.0, 1.5, 7.0, float("inf"), -float("inf"), float("nan"), 5e-324, 1e-300]
+    odd = torch.tensor(specials, dtype=torch.float64)
+    odd = torch.cat([odd, -odd.nan_to_num(nan=0.0), torch.tensor([2.0**-54, 0.5 - 2.0**-54, 0.5 + 2.0**-53])])
+    negative_nan = torch.tensor([-1], dtype=torch.int64).view(torch.float64)  # all bits set: a NaN, sign set
+    odd = torch.cat([odd, negative_nan])
+    intensity = torch.ones(1, 1, odd.numel())
+    uniforms = odd.reshape(1, 1, 1, -1)
+    got = speckle_native.speckled_intensity_by_binades(intensity, uniforms, TEXTURE_AND_SPECKLE[:1])
+    expected = _by_binades_in_tensors(intensity, uniforms, TEXTURE_AND_SPECKLE[:1])
+    assert torch.equal(got, expected)
+    assert bool(torch.isfinite(got).all())
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda a: {**a, "speckle_uniforms": a["speckle_uniforms"].long()}, "floating-point CPU"),
+        (lambda a: {**a, "speckle_tables": a["speckle_tables"].to("meta")}, "floating-point CPU"),
+        (lambda a: {**a, "intensity": torch.tensor(1.0)}, r"\(B, H, W\) intensity"),
+        (lambda a: {**a, "noise_mean": torch.zeros(2)}, r"a \(B, 1, 1\) mean"),
+    ],
+)
+def test_arguments_of_another_kind_are_refused_before_c_reads_them(change, message):
+    noise_table = speckle_native.tables_of([QuantileLaw("gamma", 1.0)])[0]
+    args = {
+        "intensity": torch.zeros(2, 4, 4),
+        "speckle_uniforms": torch.zeros(2, 1, 4, 4, dtype=torch.float64),
+        "speckle_tables": _tables(),
+        "noise_mean": torch.zeros(2, 1, 1),
+        "noise_uniforms": torch.zeros(2, 4, 4, dtype=torch.float64),
+        "noise_table": noise_table,
+    }
+    with pytest.raises(ValueError, match=message):
+        speckle_native.native_speckled_intensity(**change(args))
+
+
+def test_a_noise_table_of_another_precision_is_read_as_float64():
+    intensity, uniforms, mean, noise_uniforms = _inputs((1, 6, 5), seed=12)
+    tables, noise_table = _tables(), speckle_native.tables_of([QuantileLaw("gamma", 1.0)])[0]
+    single = speckle_native.native_speckled_intensity(
+        intensity, uniforms, tables, mean, noise_uniforms[:, 0], noise_table.float()
+    )
+    exact = speckle_native.native_speckled_intensity(
+        intensity, uniforms, tables, mean, noise_uniforms[:, 0], noise_table.float().double()
+    )
+    assert torch.equal(single, exact)
+
+
+def _tables_in_a_child(queue) -> None:
+    # One thread, as a DataLoader worker sets: the parent's OpenMP pool does not survive a fork.
+    torch.set_num_threads(1)
+    queue.put(tuple(speckle_native.tables_of([QuantileLaw("gamma", 2.75)]).shape))
+
+
+def test_a_child_forked_while_a_table_is_being_built_builds_its_own():
+    with speckle_native._building:  # as a thread of the parent building a table holds it
+        shape = put_by_a_forked_child(_tables_in_a_child)
+    assert shape == (1, 4, 2 * speckle_native.PER_SIDE)
+
+
+def test_threads_that_first_ask_for_a_table_at_once_build_it_once():
+    law = QuantileLaw("gamma", 3.25)
+    found = []
+    threads = [
+        threading.Thread(target=lambda: found.append(speckle_native.tables_of([law]))) for _ in range(4)
+    ]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert len(found) == 4 and all(table is found[0] for table in found)

@@ -15,7 +15,7 @@
  * branch (a branch on the side mispredicts every other sample) and is vectorised with gathers
  * where the processor has them.
  *
- * Returns 0, or 3 where the caller's layout (per_side) is not this file's. The caller
+ * Returns 0, or 3 where the caller's layout (per_side) is not this file's or draws is not 1 or 2. The caller
  * (wakeml/physics/speckle_native.py) passes contiguous arrays: intensity (images, pixels),
  * speckle_uniforms (images, draws, pixels) with draws 1 or 2, speckle_tables (draws, 4,
  * 2 per_side), and, for thermal noise, noise_mean (images), noise_uniforms (images, pixels) and
@@ -46,7 +46,8 @@ static inline double quantile(const double *restrict table, double u) {
     x = x < SMALLEST_BITS ? SMALLEST_BITS : x;
     x = x > HALF_BITS ? HALF_BITS : x;
     const int64_t at = (int64_t)(upper * PER_SIDE + ((x - SMALLEST_BITS) >> FRACTION_BITS));
-    const double r = (double)(int64_t)(x & ((1ULL << FRACTION_BITS) - 1u)) * (1.0 / (double)(1ULL << FRACTION_BITS));
+    const double r =
+        (double)(int64_t)(x & ((1ULL << FRACTION_BITS) - 1u)) * (1.0 / (double)(1ULL << FRACTION_BITS));
     return ((table[3 * ROW + at] * r + table[2 * ROW + at]) * r + table[ROW + at]) * r + table[at];
 }
 

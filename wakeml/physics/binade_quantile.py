@@ -81,7 +81,7 @@ def _side(law: QuantileLaw, x: np.ndarray, upper: bool) -> np.ndarray:
 @functools.cache
 def binade_table(law: QuantileLaw) -> Tensor:
     """The binade table of ``law``'s quantile function (layout in the module's docstring), built
-    once per law: a few tenths of a second for the K law's bisections, milliseconds for a gamma."""
+    once per law: about a second for a K law's bisections, milliseconds for a gamma."""
     nodes = interval_starts()
     lower = _side(law, nodes, upper=False)
     upper = _side(law, nodes, upper=True)
@@ -89,11 +89,17 @@ def binade_table(law: QuantileLaw) -> Tensor:
 
 
 def quantile_by_binades(table: Tensor, uniform: Tensor) -> Tensor:
-    """Q(u) from ``binade_table``'s ``table`` for float64 ``uniform`` in [0, 1), as tensor operations
-    (the C kernel's steps; for tests and for devices the kernel does not run on)."""
-    x = torch.where(uniform >= 0.5, 1.0 - uniform, uniform)
-    bits = x.view(torch.int64).clamp(_SMALLEST_BITS, _HALF_BITS)
-    index = ((bits - _SMALLEST_BITS) >> FRACTION_BITS) + (uniform >= 0.5).long() * PER_SIDE
+    """Q(u) from ``binade_table``'s ``table`` for float64 ``uniform`` in [0, 1), as tensor operations:
+    the C kernel's steps, which its self-test and tests compare with it bit for bit, for any input.
+
+    Off [0, 1) it reads a node as the kernel does, comparing bits as unsigned integers: a value
+    with its sign bit set (negatives, -0, a negative NaN) or above 1/2 reads its upper side, and
+    x = 1 - u is then held at 1/2 or below."""
+    u_bits = uniform.view(torch.int64)
+    upper = (u_bits >= _HALF_BITS) | (u_bits < 0)
+    bits = torch.where(upper, 1.0 - uniform, uniform).view(torch.int64)
+    bits = torch.where(bits < 0, _HALF_BITS, bits.clamp(_SMALLEST_BITS, _HALF_BITS))
+    index = ((bits - _SMALLEST_BITS) >> FRACTION_BITS) + upper.long() * PER_SIDE
     r = (bits & ((1 << FRACTION_BITS) - 1)).double() * 2.0**-FRACTION_BITS
     c0, c1, c2, c3 = table.to(uniform.device)[:, index]
     return ((c3 * r + c2) * r + c1) * r + c0

@@ -8,18 +8,19 @@ no logarithm or exponential), evaluates the cubic and forms the noisy intensity 
 loop: about 0.3 of the eager time of the stage's arithmetic at 294^2 (its uniforms, which the
 seed's streams fix, are drawn by torch as before).
 
-The binade tables give each law's quantile function within 2e-10 (relative) of scipy's for
-Gamma shapes from 0.5 and the one-look K laws, where the logit tables are within 1e-9 (tested),
+The binade tables give each law's quantile function within 2e-10 (relative) of its exact values
+for Gamma shapes from 0.5 and the one-look K laws (the logit tables are closer still; both tested),
 so the two ways agree to float32 rounding: a sample's factor may round to the neighbouring
 float32 number. The kernel runs float32 images only; float64 scenes keep the tensor version,
 whose factors are the reference. It is a ``torch.library`` operator (a compiled caller keeps
 it in its graph) with a gradient with respect to the intensity and the noise's mean, and runs on
 the calling thread. Once built it is checked against ``quantile_by_binades`` (the same
-arithmetic as tensor operations, bit for bit) before it is used.
+arithmetic as tensor operations, bit for bit, for any float64 input) before it is used.
 """
 
 import ctypes
 import functools
+import os
 import threading
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -45,19 +46,33 @@ def _kernels() -> dict[torch.dtype, Callable[..., int]] | None:
     return native.checked_functions("speckle", signatures, _self_test, "the speckle's C kernel")
 
 
-_tables_lock = threading.Lock()
+_tables: dict[tuple[QuantileLaw, ...], Tensor] = {}
+_building = threading.Lock()
+
+
+def _new_lock_in_child() -> None:
+    # A child forked while another thread was building holds that thread's lock, held for ever.
+    global _building
+    _building = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_new_lock_in_child)
 
 
 def tables_of(laws: Sequence[QuantileLaw]) -> Tensor:
     """The binade tables of ``laws``, stacked: (len(laws), 4, 2 PER_SIDE) float64, built once per law
-    (a lock keeps the threads of a batch from building one at once)."""
-    with _tables_lock:
-        return _stacked(tuple(laws))
-
-
-@functools.cache
-def _stacked(laws: tuple[QuantileLaw, ...]) -> Tensor:
-    return torch.stack([binade_table(law) for law in laws]).contiguous()
+    (about a second for a K law's bisections, milliseconds for a gamma's). A lock keeps the threads
+    of a batch from building one at once; a table built is read without it."""
+    key = tuple(laws)
+    found = _tables.get(key)
+    if found is None:
+        with _building:
+            found = _tables.get(key)
+            if found is None:
+                found = torch.stack([binade_table(law) for law in key]).contiguous()
+                _tables[key] = found
+    return found
 
 
 def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
@@ -150,8 +165,28 @@ def _check(
     noise_uniforms: Tensor | None,
     noise_table: Tensor | None,
 ) -> None:
+    given = [
+        t
+        for t in (intensity, speckle_uniforms, speckle_tables, noise_mean, noise_uniforms, noise_table)
+        if t is not None
+    ]
+    for tensor in given:
+        if (
+            tensor.device.type != "cpu"
+            or tensor.layout != torch.strided
+            or not tensor.dtype.is_floating_point
+        ):
+            raise ValueError(
+                "the speckle's C kernel takes dense floating-point CPU tensors, got one of "
+                f"{tensor.dtype} on {tensor.device} ({tensor.layout})"
+            )
+    if intensity.dim() != 3 or speckle_tables.dim() != 3:
+        raise ValueError(
+            f"the speckle's C kernel takes a (B, H, W) intensity and (draws, 4, 2 PER_SIDE) tables, got "
+            f"{tuple(intensity.shape)} and {tuple(speckle_tables.shape)}"
+        )
     images, draws = intensity.shape[0], speckle_tables.shape[0]
-    if intensity.dim() != 3 or speckle_uniforms.shape != (images, draws, *intensity.shape[1:]):
+    if speckle_uniforms.shape != (images, draws, *intensity.shape[1:]):
         raise ValueError(
             f"the speckle's C kernel takes a (B, H, W) intensity and (B, draws, H, W) uniforms, got "
             f"{tuple(intensity.shape)} and {tuple(speckle_uniforms.shape)} for {draws} draws"
@@ -160,15 +195,15 @@ def _check(
         raise ValueError(
             f"the speckle's C kernel takes 1 to {MAX_DRAWS} binade tables, got {tuple(speckle_tables.shape)}"
         )
-    given = [t is not None for t in (noise_mean, noise_uniforms, noise_table)]
-    if any(given) and not all(given):
+    noise_given = [t is not None for t in (noise_mean, noise_uniforms, noise_table)]
+    if any(noise_given) and not all(noise_given):
         raise ValueError(
             "the speckle's C kernel takes the noise's mean, uniforms and table together, or none"
         )
     if noise_mean is not None and noise_uniforms is not None and noise_table is not None:
-        if noise_mean.numel() != images or noise_uniforms.shape != intensity.shape:
+        if noise_mean.shape != (images, 1, 1) or noise_uniforms.shape != intensity.shape:
             raise ValueError(
-                f"thermal noise: a mean per image and (B, H, W) uniforms, got {tuple(noise_mean.shape)} "
+                f"thermal noise: a (B, 1, 1) mean and (B, H, W) uniforms, got {tuple(noise_mean.shape)} "
                 f"and {tuple(noise_uniforms.shape)} for an intensity of {tuple(intensity.shape)}"
             )
         if noise_table.shape != (4, 2 * PER_SIDE):
@@ -190,12 +225,14 @@ def native_speckled_intensity(
         intensity: (B, H, W) float32, on the CPU.
         speckle_uniforms: (B, draws, H, W) float64 uniforms on [0, 1).
         speckle_tables: (draws, 4, 2 PER_SIDE) binade tables (``tables_of``).
-        noise_mean: the thermal noise's mean per image (B, 1, 1), or None for none.
+        noise_mean: the thermal noise's mean per image (B, 1, 1), taken in float32 (as the intensity),
+            or None for none.
         noise_uniforms: (B, H, W) float64 uniforms of the noise.
         noise_table: (4, 2 PER_SIDE), the noise's binade table.
 
     Raises:
-        ValueError: tensors of other shapes, or the kernel is not available.
+        ValueError: tensors of other shapes, not floating point or not on the CPU, or the kernel
+            is not available.
     """
     _check(intensity, speckle_uniforms, speckle_tables, noise_mean, noise_uniforms, noise_table)
     kernels = _kernels() if intensity.device.type == "cpu" and intensity.dtype == torch.float32 else None
@@ -207,7 +244,11 @@ def native_speckled_intensity(
     noise = None
     if noise_mean is not None and noise_uniforms is not None and noise_table is not None:
         means = noise_mean.detach().to(torch.float32).reshape(-1).contiguous()
-        noise = (means, noise_uniforms.detach().to(torch.float64).contiguous(), noise_table.contiguous())
+        noise = (
+            means,
+            noise_uniforms.detach().to(torch.float64).contiguous(),
+            noise_table.to(torch.float64).contiguous(),
+        )
     status, out = _run(
         kernels[torch.float32],
         intensity.detach().contiguous(),

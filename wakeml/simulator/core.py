@@ -167,6 +167,21 @@ class SarSimulator:
         # may run in threads; a plugin is not assumed to be (``batch_threads``).
         components = (self.speckle, self.denoiser, spectrum, spreading, bragg_spectrum, bragg_spreading)
         self._thread_safe = all(plugins.is_own(c) for c in components)
+        self._build_speckle_tables()
+
+    def _build_speckle_tables(self) -> None:
+        """Build the binade tables the speckle's C kernel will read (about a second for a K law,
+        once per process), here rather than in the first scene, whose batch may run in threads."""
+        builtin = self._builtin_inversions()
+        if builtin is None or not self.config.native or self.dtype != torch.float32:
+            return
+        looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
+        noise = thermal_inversions(looks) if self.config.radar.nesz > 0.0 else ()
+        probe = torch.empty(0, 1, 1, dtype=self.dtype, device=self.device)
+        if speckle_native.applies(probe, builtin, noise):
+            speckle_native.tables_of(speckle_native.laws_of(builtin) or ())
+            if noise:
+                speckle_native.tables_of(speckle_native.laws_of(noise) or ())
 
     @property
     def spectrum(self) -> OmnidirectionalSpectrum:
