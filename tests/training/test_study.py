@@ -11,6 +11,7 @@ from types import SimpleNamespace
 import optuna
 import pytest
 import yaml
+from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
 from optuna.storages import RetryHeartbeatStaleTrialCallback
 from optuna.trial import TrialState
@@ -19,7 +20,7 @@ from wakeml.cli import main
 from wakeml.config import compose_config, to_container
 from wakeml.errors import ParameterError
 from wakeml.training.fit import prepare
-from wakeml.training.study import fit_overrides
+from wakeml.training.study import TAG_ATTEMPTS, fit_overrides, set_shared_tag
 from wakeml.training.tracking import RUN_ID_FILE
 from wakeml.training.tuning import (
     StepPruning,
@@ -227,3 +228,29 @@ def test_the_trial_of_a_killed_process_goes_back_in_the_queue_with_its_values(tm
         assert first.state == TrialState.FAIL and retry.state == TrialState.WAITING
         assert retry.params == {"learning_rate": value}
         assert RetryHeartbeatStaleTrialCallback.retried_trial_number(retry) == first.number
+
+
+class _RacingClient:
+    """Stands for an MLflow client whose first writes of a tag lose a race to another process."""
+
+    def __init__(self, failures: int, message: str = "UNIQUE constraint failed: tags.key, tags.run_uuid"):
+        self.failures, self.message, self.tags = failures, message, {}
+
+    def set_tag(self, run_id, key, value):
+        if self.failures:
+            self.failures -= 1
+            raise MlflowException(self.message)
+        self.tags[(run_id, key)] = value
+
+
+def test_a_tag_that_another_process_inserted_first_is_written_again():
+    client = _RacingClient(failures=1)
+    set_shared_tag(client, "run", "best.lr", "0.01")
+    assert client.tags == {("run", "best.lr"): "0.01"}
+
+
+def test_a_tag_that_keeps_failing_or_fails_otherwise_raises():
+    with pytest.raises(MlflowException, match="UNIQUE"):
+        set_shared_tag(_RacingClient(failures=TAG_ATTEMPTS), "run", "best.lr", "0.01")
+    with pytest.raises(MlflowException, match="disk I/O error"):
+        set_shared_tag(_RacingClient(failures=1, message="disk I/O error"), "run", "best.lr", "0.01")

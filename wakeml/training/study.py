@@ -18,6 +18,7 @@ from pathlib import Path
 import optuna
 import yaml
 from mlflow.entities import Param
+from mlflow.exceptions import MlflowException
 from mlflow.tracking import MlflowClient
 from omegaconf import OmegaConf
 
@@ -243,4 +244,22 @@ def write_best(
     atomic_write(path, lambda f: f.write(text.encode()))
     client.log_artifact(parent, str(path))
     for key, value in values.items():
-        client.set_tag(parent, f"best.{key}", f"{value:.6g}")
+        set_shared_tag(client, parent, f"best.{key}", f"{value:.6g}")
+
+
+TAG_ATTEMPTS = 3
+"""Tries of a tag that other processes of the study may be writing at once (``set_shared_tag``)."""
+
+
+def set_shared_tag(client: MlflowClient, run_id: str, key: str, value: str) -> None:
+    """``client.set_tag`` on a run that the study's other processes share: MLflow's SQL store looks
+    a tag up, then inserts it, so two processes that write one new tag at once may both insert,
+    and the second fails on the table's unique key. The tag exists by then, so a second try
+    updates it (the last writer's value stands, as it would have in turn)."""
+    for attempt in range(TAG_ATTEMPTS):
+        try:
+            client.set_tag(run_id, key, value)
+            return
+        except MlflowException as error:
+            if "UNIQUE constraint" not in str(error) or attempt == TAG_ATTEMPTS - 1:
+                raise
