@@ -3,10 +3,12 @@
 Some per-pixel work is quicker as one loop in C than as tensor operations, compiled or
 not: the median filter's comparator network (``wakeml.physics.median``) keeps its live
 planes in the core's cache only when it runs row block by row block, which neither eager
-torch nor inductor does (docs/simulator.md, "Speckle and denoising"), and velocity bunching
+torch nor inductor does (docs/simulator.md, "Speckle and denoising"), velocity bunching
 (``wakeml.physics.bunching``) works out and deposits one row of cells at a time where tensor
-operations make twenty passes over the grid and four scatters ("Imaging"). Such a kernel is
-a C file in this package, with no dependency but the C library.
+operations make twenty passes over the grid and four scatters ("Imaging"), and the speckle's
+draws (``wakeml.physics.speckle_native``) read each uniform's quantile off its bits in one loop,
+where the tensor version takes a logarithm, an exponential and some fifteen passes. Such a
+kernel is a C file in this package, with no dependency but the C library.
 
 ``library(name)`` compiles ``name.c`` once per machine into a shared library and loads it
 with ``ctypes``. The build is keyed by the source, the compiler and its version, the flags
@@ -20,7 +22,8 @@ forked process may call it.
 Where no compiler works (or it takes over ``COMPILE_TIMEOUT_S``), ``library`` returns None
 with one warning per kernel, and under ``WAKEML_NATIVE=0`` silently; the callers then run
 their torch kernels, which give the same values (the median's) or the same to float rounding
-(velocity bunching's, whose deposits add in another order).
+(velocity bunching's, whose deposits add in another order, and the speckle's, whose tables
+agree with the tensor version's within about 1e-9).
 
 Environment:
     WAKEML_NATIVE: ``0`` turns the C kernels off.
