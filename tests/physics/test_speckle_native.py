@@ -330,3 +330,12 @@ def test_threads_that_first_ask_for_a_table_at_once_build_it_once():
     for thread in threads:
         thread.join()
     assert len(found) == 4 and all(table is found[0] for table in found)
+
+
+def test_tables_for_an_inversion_of_no_known_law_are_refused():
+    handmade = Inversion(QuantileTable(0.0, 1.0, torch.zeros(4, 2)))
+    with pytest.raises(ValueError, match="known laws only"):
+        speckle_native.tables_for((handmade,))
+    assert speckle_native.tables_for(K_ONE_LOOK) is speckle_native.tables_of(
+        [QuantileLaw("k_one_look", 10.0)]
+    )

@@ -131,6 +131,18 @@ def _run(
     return status, out
 
 
+def tables_for(inversions: Sequence[Inversion]) -> Tensor:
+    """``tables_of`` the laws the ``inversions`` draw.
+
+    Raises:
+        ValueError: an inversion's law is not known (``laws_of``).
+    """
+    laws = laws_of(inversions)
+    if laws is None:
+        raise ValueError("the speckle's C kernel reads binade tables of known laws only: see applies()")
+    return tables_of(laws)
+
+
 @torch.compiler.assume_constant_result
 def kernel_available() -> bool:
     """Whether the C kernel is built, checked and loaded in this process (on the first call)."""
@@ -316,17 +328,12 @@ def speckled_intensity_by_binades(
     with_noise = noise_mean is not None and noise_uniforms is not None
     if not applies(intensity, speckle, noise if with_noise else ()):
         return speckled_intensity(intensity, speckle_uniforms, speckle, noise_mean, noise_uniforms, noise)
-    laws = laws_of(speckle)
-    assert laws is not None
-    tables = tables_of(laws)
+    tables = tables_for(speckle)
     if not with_noise:
         return native_speckled_intensity(intensity, speckle_uniforms, tables)
     assert noise_mean is not None and noise_uniforms is not None
-    noise_laws = laws_of(noise)
-    assert noise_laws is not None
-    noise_table = tables_of(noise_laws)[0]
     return native_speckled_intensity(
-        intensity, speckle_uniforms, tables, noise_mean, noise_uniforms[:, 0], noise_table
+        intensity, speckle_uniforms, tables, noise_mean, noise_uniforms[:, 0], tables_for(noise)[0]
     )
 
 
@@ -337,5 +344,6 @@ __all__ = [
     "laws_of",
     "native_speckled_intensity",
     "speckled_intensity_by_binades",
+    "tables_for",
     "tables_of",
 ]

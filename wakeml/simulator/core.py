@@ -175,13 +175,16 @@ class SarSimulator:
         builtin = self._builtin_inversions()
         if builtin is None or not self.config.native or self.dtype != torch.float32:
             return
-        looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
-        noise = thermal_inversions(looks) if self.config.radar.nesz > 0.0 else ()
+        noise = thermal_inversions(self._speckle_looks()) if self.config.radar.nesz > 0.0 else ()
         probe = torch.empty(0, 1, 1, dtype=self.dtype, device=self.device)
         if speckle_native.applies(probe, builtin, noise):
-            speckle_native.tables_of(speckle_native.laws_of(builtin) or ())
+            speckle_native.tables_for(builtin)
             if noise:
-                speckle_native.tables_of(speckle_native.laws_of(noise) or ())
+                speckle_native.tables_for(noise)
+
+    def _speckle_looks(self) -> float:
+        """The speckle model's looks, else the sensor's (the thermal noise's too)."""
+        return float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
 
     @property
     def spectrum(self) -> OmnidirectionalSpectrum:
@@ -384,7 +387,7 @@ class SarSimulator:
         nesz = self.config.radar.nesz
         # On the image's scale: the NESZ over each scene's open-sea reference NRCS.
         mean = nesz / run.layers["reference_nrcs"] if nesz > 0.0 else None
-        looks = float(getattr(self.speckle, "looks", None) or self.config.sensor_looks)
+        looks = self._speckle_looks()
         builtin = self._builtin_inversions()
         noise = thermal_inversions(looks) if mean is not None else ()
         fused_inversions = self._fused_inversions()
