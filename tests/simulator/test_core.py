@@ -8,6 +8,7 @@ from wakeml import LAYERS, SarSimulator, Scene, SimConfig, simulate
 from wakeml.errors import ParameterError
 from wakeml.physics.speckle import GammaSpeckle
 from wakeml.simulator.config import FIDELITY_PRESETS
+from wakeml.simulator.core import CHUNK_PLANE_BYTES
 
 
 def test_every_layer_with_its_shape_and_spacings(small_sim):
@@ -150,6 +151,61 @@ def test_a_batch_split_over_threads_equals_it_on_one_bitwise(small_sim, torch_th
         torch.testing.assert_close(split[name], values, rtol=0, atol=0, equal_nan=True, msg=name)
     assert math.isnan(float(split["breaking_energy_fraction"][3]))
     assert not math.isnan(float(split["breaking_energy_fraction"][2]))
+
+
+@pytest.mark.parametrize(("preset", "chunk"), [("fast", 64), ("standard", 16), ("reference", 2)])
+def test_a_chunks_planes_stay_under_the_allocators_mmap_threshold(preset, chunk):
+    simulator = SarSimulator({"fidelity": preset})
+    grid = simulator.grid
+    plane = (grid.size + 2 * grid.margin) * grid.size * simulator.dtype.itemsize
+    assert simulator.scenes_per_chunk() == chunk
+    assert chunk * plane <= CHUNK_PLANE_BYTES < 2 * chunk * plane
+
+
+def test_a_grid_too_large_for_the_threshold_goes_one_scene_at_a_time():
+    simulator = SarSimulator({"grid_size": 4096, "precision": "float64"})
+    assert simulator.scenes_per_chunk() == 1
+
+
+def test_a_batch_in_chunks_equals_it_in_one_pass_bitwise(small_sim, torch_threads, monkeypatch):
+    # Uneven chunks, a chunk with no ship (its ship figures NaN), ship features on.
+    sim = {**small_sim, "wake": {"breaking": True}, "ship_echo": True}
+    scenes = [
+        Scene(seed=1),
+        Scene(seed=2, wind_speed=6.0),
+        Scene(ship="fishing_i", ship_speed=4.0, heading=30.0, seed=3),
+        Scene(seed=4, incidence=40.0),
+        Scene(ship="fishing_i", ship_speed=4.0, heading=30.0, seed=5),
+    ]
+    torch_threads(1)
+    whole = SarSimulator(sim)
+    assert whole.scenes_per_chunk() >= len(scenes)
+    alone = whole.simulate(scenes)
+    chunked = SarSimulator(sim)
+    passes = []
+    one_pass = chunked._simulate_chunk
+
+    def recorded(batch, outputs):
+        passes.append(len(batch.scenes))
+        return one_pass(batch, outputs)
+
+    monkeypatch.setattr(chunked, "scenes_per_chunk", lambda: 2)
+    monkeypatch.setattr(chunked, "_simulate_chunk", recorded)
+    split = chunked.simulate(scenes)
+    assert passes == [2, 2, 1]
+    assert set(split) == set(alone)
+    for name, values in alone.items():
+        torch.testing.assert_close(split[name], values, rtol=0, atol=0, equal_nan=True, msg=name)
+    assert math.isnan(float(split["breaking_energy_fraction"][0]))
+    assert not math.isnan(float(split["breaking_energy_fraction"][2]))
+    assert set(chunked.timings) == set(whole.timings)
+    # Two threads, each part in chunks of its own.
+    passes.clear()
+    torch_threads(2)
+    threaded = chunked.simulate(scenes)
+    assert sorted(passes) == [1, 2, 2]
+    for name, values in alone.items():
+        torch.testing.assert_close(threaded[name], values, rtol=0, atol=0, equal_nan=True, msg=name)
 
 
 def test_a_batch_stays_on_one_thread_where_threads_are_not_safe_or_useless(small_sim, torch_threads):

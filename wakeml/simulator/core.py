@@ -46,7 +46,7 @@ from wakeml.simulator.imaging import (
     speckle_generators,
 )
 from wakeml.simulator.kernels import fused, scene_by_scene
-from wakeml.simulator.memory import reuse_freed_memory
+from wakeml.simulator.memory import MMAP_THRESHOLD_BYTES, reuse_freed_memory
 from wakeml.simulator.plan import Plan
 from wakeml.simulator.sea import SeaSynthesis, add_wake
 from wakeml.simulator.ship import ShipEcho, bragg_damping, capped_wake
@@ -85,6 +85,16 @@ MAX_BATCH_THREADS = 4
 """The most Python threads a batch runs in: each holds Python's lock while it dispatches an op
 (some thousand a scene), so past a few, threads wait on one another rather than on the cores;
 a many-core machine gives each part several torch threads instead."""
+
+
+CHUNK_PLANE_BYTES = MMAP_THRESHOLD_BYTES
+"""The most bytes one of a chunk's real planes on the margin-extended grid may hold on the CPU:
+the allocator's mmap threshold (``wakeml.simulator.memory``). A larger tensor gets fresh pages
+at every allocation, faulted in and zeroed on first touch, and gives them back when freed. At
+``reference`` (a 10 MiB float64 plane) a batch of 8 in one piece cost 1.14 times a single
+scene per scene eager and 1.13 times compiled: its sea stage rose from 57 to 87 ms a scene,
+the margins' copy alone from 5 to 24 ms with 10,000 page faults a scene. At ``standard``
+(1.25 MiB), 32 scenes in one piece cost 1.13 (eager) and 1.22 (compiled) times 16."""
 
 
 class _Clock(threading.local):
@@ -272,6 +282,23 @@ class SarSimulator:
             return 1
         return max(1, min(scenes, torch.get_num_threads(), MAX_BATCH_THREADS))
 
+    def scenes_per_chunk(self) -> int | None:
+        """The most scenes one pass of the stages takes on this thread; None for no limit.
+
+        On the CPU, the largest power of two whose real planes on the margin-extended grid
+        stay within ``CHUNK_PLANE_BYTES``: 64 at ``fast``, 16 at ``standard``, 2 at
+        ``reference``. A longer batch (or thread's part of it) goes through in consecutive
+        chunks of that many, joined; a power of two keeps the shapes a compiled kernel sees
+        few. Each scene's layers do not depend on its batch (tested bitwise), so the chunks
+        joined are the whole batch's. On a GPU, the whole batch at once: the device's caching
+        allocator reuses its blocks, and the batch is its parallelism.
+        """
+        if self.device.type != "cpu":
+            return None
+        rows, columns = self.grid.size + 2 * self.grid.margin, self.grid.size
+        fits = CHUNK_PLANE_BYTES // (rows * columns * self.dtype.itemsize)
+        return 1 << max(0, fits.bit_length() - 1)
+
     def _simulate_in_threads(
         self, batch: SceneBatch, outputs: Iterable[str] | None, threads: int
     ) -> tuple[dict[str, Tensor], dict[str, float]]:
@@ -307,16 +334,27 @@ class SarSimulator:
             done = [future.result() for future in pending]
         finally:
             torch.set_num_threads(previous)
-        timings = before
-        for _, part_timings in done:
-            for stage, seconds in part_timings.items():
-                timings[stage] = timings.get(stage, 0.0) + seconds
-        return joined([r for r, _ in done], [len(p) for p in parts]), timings
+        return _joined_parts(done, [len(p) for p in parts], before)
 
     def _simulate_batch(
         self, batch: SceneBatch, outputs: Iterable[str] | None
     ) -> tuple[dict[str, Tensor], dict[str, float]]:
-        """``simulate`` of ``batch`` on the calling thread, and its stage timings."""
+        """``simulate`` of ``batch`` on the calling thread, in chunks of ``scenes_per_chunk``,
+        and its stage timings."""
+        chunk = self.scenes_per_chunk()
+        b = len(batch.scenes)
+        if chunk is None or b <= chunk:
+            return self._simulate_chunk(batch, outputs)
+        outputs = None if outputs is None else tuple(outputs)
+        parts = [batch.scenes[i : i + chunk] for i in range(0, b, chunk)]
+        done = [self._simulate_chunk(SceneBatch.of(part, self.dtype, self.device), outputs) for part in parts]
+        return _joined_parts(done, [len(p) for p in parts], {})
+
+    def _simulate_chunk(
+        self, batch: SceneBatch, outputs: Iterable[str] | None
+    ) -> tuple[dict[str, Tensor], dict[str, float]]:
+        """``simulate`` of ``batch`` in one pass of the stages on the calling thread, and its
+        stage timings."""
         plan = self.plan(outputs)
         self._clock.timings, self._clock.nested = {}, 0.0
         b, n = len(batch.scenes), plan.grid_size
@@ -534,6 +572,17 @@ class SarSimulator:
 def _wake_key(scene: Scene) -> tuple[str, float, float]:
     """What a scene's wake depends on: its ship, speed and heading."""
     return scene.ship, scene.ship_speed, scene.heading
+
+
+def _joined_parts(
+    done: list[tuple[dict[str, Tensor], dict[str, float]]], sizes: list[int], timings: dict[str, float]
+) -> tuple[dict[str, Tensor], dict[str, float]]:
+    """The results of consecutive parts of a batch (``sizes`` scenes each) joined, and their
+    stage timings added to ``timings``."""
+    for _, part_timings in done:
+        for stage, seconds in part_timings.items():
+            timings[stage] = timings.get(stage, 0.0) + seconds
+    return joined([result for result, _ in done], sizes), timings
 
 
 def joined(parts: list[dict[str, Tensor]], sizes: list[int]) -> dict[str, Tensor]:
