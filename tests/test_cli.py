@@ -169,6 +169,7 @@ def test_bench_runs_and_writes_its_tables(tmp_path, capsys):
         and "native_off_scene_ms" in text
         and "new_heading_ms" in text
         and "batch_8_ms_per_scene" in text
+        and "singles_8_ms_per_scene" in text
         and "compiled_batch_8_ms_per_scene" in text
     )
     printed = capsys.readouterr()

@@ -91,13 +91,16 @@ def bench_preset(
     heavy = _is_heavy(config)
     repeats = max(3, repeats // 5) if heavy else repeats
     cold_simulator = SarSimulator({**settings, "cache_size": 0})
-    # Every column timed in turn: the scene, a batch, the scene uncached, its every-facet,
-    # native-off and compiled twins and the FFT floor.
+    # Every column timed in turn: the scene, a batch, as many scenes a call each, the scene
+    # uncached, its every-facet, native-off and compiled twins and the FFT floor.
     timed: dict[str, Callable[[], Any]] = {
         "warm": one_scene,
         "batch": lambda: simulator.simulate(
             [dataclasses.replace(scene, seed=next(seeds)) for _ in range(BATCH)]
         ),
+        # The batch's fair baseline: the quickest of sums of BATCH calls, as long a time exposed
+        # to the host's bursts as the batch, where a single call's quickest is its luckiest.
+        "singles": lambda: [one_scene(record=False) for _ in range(BATCH)],
         "cold": lambda: cold_simulator.simulate(dataclasses.replace(scene, seed=1)),
         "floor": fft_floor_work(simulator),
     }
@@ -120,6 +123,7 @@ def bench_preset(
         )
     quickest = quickest_interleaved(timed, repeats)
     warm, batch, cold, floor = (quickest[name] for name in ("warm", "batch", "cold", "floor"))
+    singles = quickest["singles"]
     every_facet, fused = quickest.get("every_facet", math.nan), quickest.get("fused", math.nan)
     fused_batch = quickest.get("fused_batch", math.nan)
     native_off = quickest.get("native_off", math.nan)
@@ -134,6 +138,7 @@ def bench_preset(
         "compiled_scene_ms": fused * 1e3,
         "compile_first_call_s": first_call,
         f"batch_{BATCH}_ms_per_scene": batch / BATCH * 1e3,
+        f"singles_{BATCH}_ms_per_scene": singles / BATCH * 1e3,
         f"compiled_batch_{BATCH}_ms_per_scene": fused_batch / BATCH * 1e3,
         "scene_uncached_ms": cold * 1e3,
         "fft_floor_ms": floor * 1e3,
@@ -304,7 +309,10 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -
         "same with sim.compile=true (the per-pixel work fused by torch.compile), once compile_first_call_s "
         f"(compilation included, from the on-disk cache if an earlier process filled it) is paid; "
         f"batch_{BATCH}_ms_per_scene: {BATCH} scenes in one call, per scene (eager), and "
-        f"compiled_batch_{BATCH}_ms_per_scene the same compiled; scene_uncached_ms: one "
+        f"compiled_batch_{BATCH}_ms_per_scene the same compiled; singles_{BATCH}_ms_per_scene: {BATCH} "
+        "scenes a call each, timed together, per scene (the batch's baseline: the quickest of sums "
+        f"of {BATCH}, as exposed to the host's bursts as the batch, where scene_ms is the luckiest "
+        "single call); scene_uncached_ms: one "
         "scene with no cache; fft_floor_ms: the bare torch FFTs of that scene; *_ms per stage: where the "
         "eager time goes.",
     ]
