@@ -153,7 +153,7 @@ def test_a_batch_split_over_threads_equals_it_on_one_bitwise(small_sim, torch_th
     assert not math.isnan(float(split["breaking_energy_fraction"][2]))
 
 
-@pytest.mark.parametrize(("preset", "chunk"), [("fast", 64), ("standard", 16), ("reference", 2)])
+@pytest.mark.parametrize(("preset", "chunk"), [("fast", 32), ("standard", 8), ("reference", 1)])
 def test_a_chunks_planes_stay_under_the_allocators_mmap_threshold(preset, chunk):
     simulator = SarSimulator({"fidelity": preset})
     grid = simulator.grid
@@ -163,7 +163,7 @@ def test_a_chunks_planes_stay_under_the_allocators_mmap_threshold(preset, chunk)
 
 
 def test_a_grid_too_large_for_the_threshold_goes_one_scene_at_a_time():
-    simulator = SarSimulator({"grid_size": 4096, "precision": "float64"})
+    simulator = SarSimulator({"grid_size": 2048, "precision": "float64"})
     assert simulator.scenes_per_chunk() == 1
 
 

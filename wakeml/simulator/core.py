@@ -87,14 +87,17 @@ MAX_BATCH_THREADS = 4
 a many-core machine gives each part several torch threads instead."""
 
 
-CHUNK_PLANE_BYTES = MMAP_THRESHOLD_BYTES
+CHUNK_PLANE_BYTES = MMAP_THRESHOLD_BYTES // 2
 """The most bytes one of a chunk's real planes on the margin-extended grid may hold on the CPU:
-the allocator's mmap threshold (``wakeml.simulator.memory``). A larger tensor gets fresh pages
-at every allocation, faulted in and zeroed on first touch, and gives them back when freed. At
-``reference`` (a 10 MiB float64 plane) a batch of 8 in one piece cost 1.14 times a single
-scene per scene eager and 1.13 times compiled: its sea stage rose from 57 to 87 ms a scene,
-the margins' copy alone from 5 to 24 ms with 10,000 page faults a scene. At ``standard``
-(1.25 MiB), 32 scenes in one piece cost 1.13 (eager) and 1.22 (compiled) times 16."""
+half the allocator's mmap threshold (``wakeml.simulator.memory``). A tensor above the threshold
+gets fresh pages at every allocation, faulted in and zeroed on first touch, and gives them back
+when freed. At ``reference`` (a 10 MiB float64 plane) a batch of 8 in one piece cost 1.14 times
+a single scene per scene eager and 1.13 times compiled: its sea stage rose from 57 to 87 ms a
+scene, the margins' copy alone from 5 to 23-36 ms, with 7,700-10,000 page faults a scene. Below
+the threshold, chunks of 2 there (20 MiB planes) still cost 1.03 times chunks of 1 compiled (the
+quickest of 6 batches, 147.0 against 142.6 ms a scene) and were level eager, hence half; at
+``standard`` (1.25 MiB), chunks of 8 and 16 are level, and 32 scenes in one piece cost 1.13
+(eager) and 1.22 (compiled) times 16."""
 
 
 class _Clock(threading.local):
@@ -286,7 +289,7 @@ class SarSimulator:
         """The most scenes one pass of the stages takes on this thread; None for no limit.
 
         On the CPU, the largest power of two whose real planes on the margin-extended grid
-        stay within ``CHUNK_PLANE_BYTES``: 64 at ``fast``, 16 at ``standard``, 2 at
+        stay within ``CHUNK_PLANE_BYTES``: 32 at ``fast``, 8 at ``standard``, 1 at
         ``reference``. A longer batch (or thread's part of it) goes through in consecutive
         chunks of that many, joined; a power of two keeps the shapes a compiled kernel sees
         few. Each scene's layers do not depend on its batch (tested bitwise), so the chunks
