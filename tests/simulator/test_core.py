@@ -154,7 +154,7 @@ def test_a_batch_split_over_threads_equals_it_on_one_bitwise(small_sim, torch_th
 
 
 @pytest.mark.parametrize(("preset", "chunk"), [("fast", 32), ("standard", 8), ("reference", 1)])
-def test_a_chunks_planes_stay_under_the_allocators_mmap_threshold(preset, chunk):
+def test_a_chunks_planes_stay_within_chunk_plane_bytes(preset, chunk):
     simulator = SarSimulator({"fidelity": preset})
     grid = simulator.grid
     plane = (grid.size + 2 * grid.margin) * grid.size * simulator.dtype.itemsize
@@ -165,6 +165,12 @@ def test_a_chunks_planes_stay_under_the_allocators_mmap_threshold(preset, chunk)
 def test_a_grid_too_large_for_the_threshold_goes_one_scene_at_a_time():
     simulator = SarSimulator({"grid_size": 2048, "precision": "float64"})
     assert simulator.scenes_per_chunk() == 1
+
+
+def test_a_batch_off_the_cpu_goes_through_whole(small_sim):
+    simulator = SarSimulator(small_sim)
+    simulator.device = torch.device("meta")  # as a GPU's: only the device's type is read
+    assert simulator.scenes_per_chunk() is None
 
 
 def test_a_batch_in_chunks_equals_it_in_one_pass_bitwise(small_sim, torch_threads, monkeypatch):
@@ -182,12 +188,14 @@ def test_a_batch_in_chunks_equals_it_in_one_pass_bitwise(small_sim, torch_thread
     assert whole.scenes_per_chunk() >= len(scenes)
     alone = whole.simulate(scenes)
     chunked = SarSimulator(sim)
-    passes = []
+    passes, chunk_timings = [], []
     one_pass = chunked._simulate_chunk
 
     def recorded(batch, outputs):
         passes.append(len(batch.scenes))
-        return one_pass(batch, outputs)
+        result, timings = one_pass(batch, outputs)
+        chunk_timings.append(dict(timings))
+        return result, timings
 
     monkeypatch.setattr(chunked, "scenes_per_chunk", lambda: 2)
     monkeypatch.setattr(chunked, "_simulate_chunk", recorded)
@@ -199,9 +207,12 @@ def test_a_batch_in_chunks_equals_it_in_one_pass_bitwise(small_sim, torch_thread
     assert math.isnan(float(split["breaking_energy_fraction"][0]))
     assert not math.isnan(float(split["breaking_energy_fraction"][2]))
     assert set(chunked.timings) == set(whole.timings)
-    # Two threads, each part in chunks of its own.
+    for stage, seconds in chunked.timings.items():
+        assert seconds == pytest.approx(sum(t.get(stage, 0.0) for t in chunk_timings)), stage
+    # Two threads, each part (2 and 3 scenes) in chunks of its own: 2, and 2 and 1.
     passes.clear()
     torch_threads(2)
+    assert chunked.batch_threads(len(scenes)) == 2
     threaded = chunked.simulate(scenes)
     assert sorted(passes) == [1, 2, 2]
     for name, values in alone.items():

@@ -291,8 +291,8 @@ class SarSimulator:
         On the CPU, the largest power of two whose real planes on the margin-extended grid
         stay within ``CHUNK_PLANE_BYTES``: 32 at ``fast``, 8 at ``standard``, 1 at
         ``reference``. A longer batch (or thread's part of it) goes through in consecutive
-        chunks of that many, joined; a power of two keeps the shapes a compiled kernel sees
-        few. Each scene's layers do not depend on its batch (tested bitwise), so the chunks
+        chunks of that many, joined; a power of two divides the usual batch sizes (8, 16, 32),
+        whose chunks are then one shape to a compiled kernel. Each scene's layers do not depend on its batch (tested bitwise), so the chunks
         joined are the whole batch's. On a GPU, the whole batch at once: the device's caching
         allocator reuses its blocks, and the batch is its parallelism.
         """
