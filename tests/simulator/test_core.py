@@ -158,6 +158,7 @@ def test_a_chunks_planes_stay_within_chunk_plane_bytes(preset, chunk):
     simulator = SarSimulator({"fidelity": preset})
     grid = simulator.grid
     plane = (grid.size + 2 * grid.margin) * grid.size * simulator.dtype.itemsize
+    assert plane == simulator.wake_grid.rows * grid.size * simulator.dtype.itemsize
     assert simulator.scenes_per_chunk() == chunk
     assert chunk * plane <= CHUNK_PLANE_BYTES < 2 * chunk * plane
 

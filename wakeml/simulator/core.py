@@ -292,14 +292,14 @@ class SarSimulator:
         stay within ``CHUNK_PLANE_BYTES``: 32 at ``fast``, 8 at ``standard``, 1 at
         ``reference``. A longer batch (or thread's part of it) goes through in consecutive
         chunks of that many, joined; a power of two divides the usual batch sizes (8, 16, 32),
-        whose chunks are then one shape to a compiled kernel. Each scene's layers do not depend on its batch (tested bitwise), so the chunks
-        joined are the whole batch's. On a GPU, the whole batch at once: the device's caching
-        allocator reuses its blocks, and the batch is its parallelism.
+        whose chunks are then one shape to a compiled kernel. Each scene's layers do not depend
+        on its batch (tested bitwise), so the chunks joined are the whole batch's. On a GPU, the
+        whole batch at once: the device's caching allocator reuses its blocks, and the batch is
+        its parallelism.
         """
         if self.device.type != "cpu":
             return None
-        rows, columns = self.grid.size + 2 * self.grid.margin, self.grid.size
-        fits = CHUNK_PLANE_BYTES // (rows * columns * self.dtype.itemsize)
+        fits = CHUNK_PLANE_BYTES // (self.wake_grid.rows * self.grid.size * self.dtype.itemsize)
         return 1 << max(0, fits.bit_length() - 1)
 
     def _simulate_in_threads(
