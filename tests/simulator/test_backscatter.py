@@ -4,9 +4,10 @@ import pytest
 import torch
 
 from tests.conftest import SMALL_SIM
-from wakeml import SarSimulator, Scene
+from wakeml import SarSimulator, Scene, native
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
+from wakeml.physics import facet_table_native
 from wakeml.simulator.batch import SceneBatch, stack
 
 TABLE_TOLERANCE = 2e-4
@@ -39,6 +40,16 @@ def test_the_tabulated_nrcs_is_every_pixels_within_its_tolerance(features):
         for name in ("intensity", "noisy_intensity", "denoised_intensity"):
             image_distance = relative_l2(tabulated[name][index], direct[name][index])
             assert image_distance < FLOAT32_TOLERANCE / 5, (index, name, image_distance)
+
+
+@pytest.mark.parametrize("features", list(FEATURES), ids=list(FEATURES))
+def test_the_tables_c_kernel_reads_the_tensor_versions_nrcs_to_float_rounding(features):
+    settings = {**SMALL_SIM, "facet_table": 64, **FEATURES[features]}
+    by_kernel = SarSimulator(settings).simulate(SCENES, ["nrcs"])["nrcs"]
+    by_tensors = SarSimulator({**settings, "native": False}).simulate(SCENES, ["nrcs"])["nrcs"]
+    assert facet_table_native.kernel_available() == (native.compiler() is not None and native.enabled())
+    # Its own exponential: within a few units in the last place of torch's.
+    torch.testing.assert_close(by_kernel, by_tensors, rtol=1e-6, atol=0.0)
 
 
 def test_a_finer_table_comes_closer():

@@ -7,7 +7,9 @@ torch nor inductor does (docs/simulator.md, "Speckle and denoising"), velocity b
 (``wakeml.physics.bunching``) works out and deposits one row of cells at a time where tensor
 operations make twenty passes over the grid and four scatters ("Imaging"), and the speckle's
 draws (``wakeml.physics.speckle_native``) read each uniform's quantile off its bits in one loop,
-where the tensor version takes a logarithm, an exponential and some fifteen passes. Such a
+where the tensor version takes a logarithm, an exponential and some fifteen passes, and the
+facet NRCS (``wakeml.physics.facet_table_native``) is read off its table and mixed in one pass
+where the tensor version makes six. Such a
 kernel is a C file in this package, with no dependency but the C library.
 
 ``library(name)`` compiles ``name.c`` once per machine into a shared library and loads it
@@ -22,8 +24,9 @@ forked process may call it.
 Where no compiler works (or it takes over ``COMPILE_TIMEOUT_S``), ``library`` returns None
 with one warning per kernel, and under ``WAKEML_NATIVE=0`` silently; the callers then run
 their torch kernels, which give the same values (the median's) or the same to float rounding
-(velocity bunching's, whose deposits add in another order, and the speckle's, whose tables
-agree with the tensor version's within about 1e-9).
+(velocity bunching's, whose deposits add in another order, the speckle's, whose tables
+agree with the tensor version's within about 1e-9, and the facet table's, whose exponential
+is its own).
 
 Environment:
     WAKEML_NATIVE: ``0`` turns the C kernels off.

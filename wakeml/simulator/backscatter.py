@@ -11,10 +11,10 @@ from typing import Any
 
 import torch
 from torch import Tensor
-from torch.nn import functional
 
-from wakeml.physics import radar
+from wakeml.physics import facet_table_native, radar
 from wakeml.physics.breaking_zones import BREAKING_ZONE_TILT_RAD, breaking_zone_tilt_factor, breaking_zones
+from wakeml.physics.facet_table import mixed_nrcs, nrcs_from_table
 from wakeml.physics.interpolate import UniformTable
 from wakeml.physics.spreading import opposed_sum
 from wakeml.plugins.contracts import OmnidirectionalSpectrum, Spreading
@@ -76,7 +76,8 @@ class Backscatter:
         self.facet_table = config.resolved_facet_table
         self._pixels = fused(self._facet_pixels, config.compile)
         self._tables = fused(self._facet_tables, config.compile)
-        self._table_reads = fused(self._table_pixels, config.compile)
+        self.native = config.native
+        self._table_reads = fused(nrcs_from_table, config.compile)
 
     def __call__(
         self, batch: SceneBatch, sea: dict[str, Tensor], bragg_damping: Tensor | None = None
@@ -109,16 +110,11 @@ class Backscatter:
                 offsets,
                 zones,
             )
-            return scene_by_scene(
-                self._table_reads,
-                len(batch.scenes),
-                sea["slope_x"],
-                sea["slope_y"],
-                *tables,
-                sea.get("hydrodynamic"),
-                zones,
-                bragg_damping,
-            )
+            reads = (sea["slope_x"], sea["slope_y"], *tables, sea.get("hydrodynamic"), zones, bragg_damping)
+            if self.native and facet_table_native.applies(*reads):
+                # One loop over the batch's pixels: nothing left for sim.compile to fuse.
+                return facet_table_native.native_nrcs_from_table(*reads)
+            return scene_by_scene(self._table_reads, len(batch.scenes), *reads)
         return scene_by_scene(
             self._pixels,
             len(batch.scenes),
@@ -149,7 +145,7 @@ class Backscatter:
     ) -> Tensor:
         """sigma0 with the facets' returns evaluated at every pixel (``sim.facet_table`` 0): tensors
         in, sigma0 out (fused by ``sim.compile``). The turbulent damping, the breaking zones'
-        share and the hydrodynamic modulation then act per pixel (``_mixed``).
+        share and the hydrodynamic modulation then act per pixel (``wakeml.physics.facet_table.mixed_nrcs``).
 
         Args:
             incidence, wind, wind_dir: theta [rad], U10 [m/s], the wind's direction [rad], (B, 1, 1).
@@ -163,7 +159,7 @@ class Backscatter:
         parts = self._facet_returns(
             incidence, slope_x, slope_y, wind, wind_dir, log_spectra, offsets, tilt_factor
         )
-        return _mixed(parts, zones, bragg_damping, hydrodynamic)
+        return mixed_nrcs(parts, zones, bragg_damping, hydrodynamic)
 
     def _facet_tables(
         self,
@@ -183,7 +179,8 @@ class Backscatter:
         scene's (wind, look, incidence). So they are evaluated on ``sim.facet_table``^2
         nodes spanning the scene's own slope extents (no cache, so a scene does not depend on
         what came before it), and read back by bilinear interpolation of their logarithm,
-        which the tilt makes nearly linear in the slope (``_table_pixels``). A batch's tables are
+        which the tilt makes nearly linear in the slope (``wakeml.physics.facet_table``, by its C
+        kernel under ``sim.native``). A batch's tables are
         made in one go: each node's values are its scene's alone.
 
         Args: those of ``_facet_pixels``.
@@ -210,40 +207,6 @@ class Backscatter:
         tiny = torch.finfo(slope_x.dtype).tiny
         log_table = torch.stack([part.clamp_min(tiny).log() for part in returns], dim=1)
         return log_table, low_x, span_x, low_y, span_y
-
-    def _table_pixels(
-        self,
-        slope_x: Tensor,
-        slope_y: Tensor,
-        log_table: Tensor,
-        low_x: Tensor,
-        span_x: Tensor,
-        low_y: Tensor,
-        span_y: Tensor,
-        hydrodynamic: Tensor | None,
-        zones: Tensor | None,
-        bragg_damping: Tensor | None,
-    ) -> Tensor:
-        """sigma0 with the facets' returns read from their table (``_facet_tables``), per pixel
-        (fused by ``sim.compile``); the damping, the zones and the modulation as in ``_facet_pixels``."""
-        # grid_sample's (x, y) read the table's last and first axes, on [-1, 1] across the nodes:
-        # s (2 / span) + (-1 - low (2 / span)) per axis.
-        axes = [
-            (slope, -1.0 - low * (2.0 / span), 2.0 / span)
-            for slope, low, span in ((slope_y, low_y, span_y), (slope_x, low_x, span_x))
-        ]
-        if torch.compiler.is_compiling():
-            # Inductor writes the interleaved pairs in one fused pass; Dynamo cannot trace the
-            # strided out= below, and would run this whole function eagerly.
-            where = torch.stack([torch.addcmul(offset, slope, scale) for slope, offset, scale in axes], -1)
-        else:
-            # One pass per axis straight into the interleaved pairs: a third of the time of
-            # three passes and a stack.
-            where = slope_x.new_empty((*slope_x.shape, 2))
-            for axis, (slope, offset, scale) in enumerate(axes):
-                torch.addcmul(offset, slope, scale, out=where[..., axis])
-        parts = tuple(_read_table(log_table, where).exp().unbind(1))
-        return _mixed(parts, zones, bragg_damping, hydrodynamic)
 
     def _facet_returns(
         self,
@@ -330,45 +293,6 @@ class Backscatter:
             return torch.log(omni.clamp_min(torch.finfo(self.dtype).tiny))
 
         return self.cache.get(("bragg", wind_speed), build)
-
-
-@torch.compiler.disable
-def _read_table(table: Tensor, where: Tensor) -> Tensor:
-    """Bilinear reads of ``table`` (B, C, N, N) at ``where`` (B, rows, n, 2) in [-1, 1]: (B, C, rows, n).
-
-    Kept out of ``sim.compile``: ATen's vectorised kernel is quicker than inductor's
-    decomposition of it (measured at ``standard``).
-    """
-    return functional.grid_sample(table, where, mode="bilinear", padding_mode="border", align_corners=True)
-
-
-def _mixed(
-    parts: tuple[Tensor, ...],
-    zones: Tensor | None,
-    bragg_damping: Tensor | None,
-    hydrodynamic: Tensor | None,
-) -> Tensor:
-    """sigma0 = [(1 - q') (1 - d) sigma_Bragg + q' r sigma_wb] (1 + h), q' = q (1 - d) (R6-R8, R16).
-
-    Args:
-        parts: sigma_Bragg and (with breaking zones) r sigma_wb of each facet.
-        zones: the breaking zones' (q, r) (B, 2, 1), or None.
-        bragg_damping: d, the fraction of the Bragg spectrum the turbulent wake removes, or None.
-        hydrodynamic: h, the hydrodynamic modulation, or None.
-    """
-    sigma = parts[0]
-    if bragg_damping is not None:
-        sigma = sigma * (1.0 - bragg_damping)
-    if zones is not None:
-        fraction = zones[:, 0:1]
-        if bragg_damping is not None:
-            # Assumed: the turbulence that damps the Bragg waves damps the short breakers
-            # as much (longer waves are damped less, so this may darken the band a little).
-            fraction = fraction * (1.0 - bragg_damping)
-        sigma = torch.lerp(sigma, parts[1], fraction)
-    if hydrodynamic is not None:
-        sigma = sigma * (1.0 + hydrodynamic).clamp_min(0.0)
-    return sigma
 
 
 def _tilted_by_unresolved_waves(
