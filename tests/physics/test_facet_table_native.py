@@ -71,7 +71,8 @@ def test_the_kernel_gives_the_tensor_version_to_float_rounding(
 
 
 def test_the_exponential_is_within_two_units_in_the_last_place_down_to_the_subnormals(c_only):
-    values = torch.linspace(-103.5, 88.5, 20001)
+    # To the largest finite result and the smallest subnormal one.
+    values = torch.cat([torch.linspace(-103.5, 88.5, 20001), torch.tensor([88.72, -103.27, -103.97])])
     images = values.numel()
     # A constant table per image: its read is the value itself, whatever the slopes.
     table = values.reshape(images, 1, 1, 1).expand(images, 1, 2, 2).contiguous()
@@ -79,7 +80,8 @@ def test_the_exponential_is_within_two_units_in_the_last_place_down_to_the_subno
     got = facet_table_native.native_nrcs_from_table(slopes, slopes, table, low, span, low, span)[:, 0, 0]
     exact = torch.exp(values.double())
     normal = exact >= torch.finfo(torch.float32).tiny
-    ulp = torch.finfo(torch.float32).eps * exact[normal]
+    ulp = torch.exp2(torch.floor(torch.log2(exact[normal])) - 23)  # of the binade the result is in
+    assert torch.isfinite(got).all()
     assert float(((got.double()[normal] - exact[normal]).abs() / ulp).max()) <= 2.0
     smallest = 2.0**-149
     assert float((got.double()[~normal] - exact[~normal]).abs().max()) <= smallest
@@ -99,14 +101,52 @@ def test_slopes_beyond_the_table_read_its_edges_as_the_tensor_version_does(c_onl
     assert _largest_relative(facet_table_native.native_nrcs_from_table(**case), expected) < ROUNDING
 
 
-def test_slopes_that_are_not_finite_read_inside_the_table(c_only):
+def test_infinite_slopes_read_the_tables_edges_and_a_nan_one_reads_inside_it(c_only):
     case = _case(1, 4, 4, 16, seed=3, zones=True, hydrodynamic=False, damping=False)
     case["slope_x"][0, 0, :] = torch.tensor([math.nan, math.inf, -math.inf, 0.0])
+    case["slope_y"][0, 1, :2] = torch.tensor([math.inf, -math.inf])
     got = facet_table_native.native_nrcs_from_table(**case)
+    expected = nrcs_from_table(**case)
+    finite = torch.ones_like(got, dtype=torch.bool)
+    finite[0, 0, 0] = False
+    assert _largest_relative(got[finite], expected[finite]) < ROUNDING
+    # grid_sample's reading of a NaN place is its own; the kernel's stays on the table.
     table = case["log_table"].exp()
-    assert torch.isfinite(got).all()
-    assert float(got.min()) >= float(table.min()) * (1 - ROUNDING)
-    assert float(got.max()) <= float(table.max()) * (1 + ROUNDING)
+    assert table.min() * (1 - ROUNDING) <= got[0, 0, 0] <= table.max() * (1 + ROUNDING)
+
+
+@pytest.mark.parametrize("field", ["log_table", "hydrodynamic", "bragg_damping"])
+def test_a_nan_in_the_table_or_a_field_gives_a_nan_where_the_tensor_version_does(c_only, field):
+    case = _case(1, 12, 10, 16, seed=10)
+    if field == "log_table":
+        case[field][0, 0, 3, 4] = math.nan
+    else:
+        case[field][0, 5, 6] = math.nan
+    got = facet_table_native.native_nrcs_from_table(**case)
+    expected = nrcs_from_table(**case)
+    assert expected.isnan().any()
+    assert torch.equal(got.isnan(), expected.isnan())
+
+
+@pytest.mark.parametrize("share", [0.0, 0.5, 1.0])
+@pytest.mark.parametrize("damping", [False, True])
+def test_the_zones_share_at_its_ends_and_its_middle_mixes_as_the_tensor_version_does(c_only, share, damping):
+    case = _case(2, 15, 11, 16, seed=11, zones=True, hydrodynamic=False, damping=damping)
+    case["zones"] = torch.full((2, 2, 1), share)
+    got = facet_table_native.native_nrcs_from_table(**case)
+    assert _largest_relative(got, nrcs_from_table(**case)) < ROUNDING
+
+
+def test_strided_inputs_are_read_as_their_values():
+    case = _case(1, 20, 24, 16, seed=12)
+    strided = dict(case)
+    for name in ("slope_x", "slope_y", "hydrodynamic", "bragg_damping"):
+        strided[name] = case[name].transpose(1, 2).contiguous().transpose(1, 2)
+    assert not strided["slope_x"].is_contiguous()
+    assert torch.equal(
+        facet_table_native.native_nrcs_from_table(**strided),
+        facet_table_native.native_nrcs_from_table(**case),
+    )
 
 
 def test_each_image_of_a_batch_is_read_as_it_would_be_alone(c_only):
@@ -146,7 +186,7 @@ def test_the_gradient_is_the_tensor_versions(zones, hydrodynamic, damping):
         ({"slope_x": torch.zeros(37, 29), "slope_y": torch.zeros(37, 29)}, r"\(B, rows, n\) slopes"),
         ({"zones": None}, r"C = 1 without breaking zones, got \(2, 2, 16, 16\)"),
         ({"log_table": torch.zeros(2, 2, 16, 15)}, r"\(B, C, N, N\)"),
-        ({"log_table": torch.zeros(2, 2, 1, 1)}, "2 nodes or more per axis, got 1"),
+        ({"log_table": torch.zeros(2, 2, 1, 1)}, "2 to 46340 nodes per axis, got 1"),
         ({"span_y": torch.ones(2, 1)}, r"span_y is \(B, 1, 1\), got \(2, 1\)"),
         ({"hydrodynamic": torch.zeros(2, 37, 30)}, "hydrodynamic is a field of the slopes' shape"),
         ({"bragg_damping": torch.zeros(1, 37, 29)}, "bragg_damping is a field of the slopes' shape"),

@@ -48,8 +48,21 @@ def test_the_tables_c_kernel_reads_the_tensor_versions_nrcs_to_float_rounding(fe
     by_kernel = SarSimulator(settings).simulate(SCENES, ["nrcs"])["nrcs"]
     by_tensors = SarSimulator({**settings, "native": False}).simulate(SCENES, ["nrcs"])["nrcs"]
     assert facet_table_native.kernel_available() == (native.compiler() is not None and native.enabled())
+    assert not torch.equal(by_kernel, by_tensors) or not facet_table_native.kernel_available()
     # Its own exponential: within a few units in the last place of torch's.
     torch.testing.assert_close(by_kernel, by_tensors, rtol=1e-6, atol=0.0)
+
+
+@pytest.mark.parametrize("native_on", [True, False])
+def test_the_tables_c_kernel_reads_float32_scenes_under_sim_native_only(monkeypatch, native_on):
+    calls = []
+    real = facet_table_native.native_nrcs_from_table
+    monkeypatch.setattr(facet_table_native, "native_nrcs_from_table", lambda *a: calls.append(1) or real(*a))
+    settings = {**SMALL_SIM, "facet_table": 32, "native": native_on}
+    SarSimulator({**settings, "precision": "float64"}).simulate(SCENES[:2], ["nrcs"])
+    assert not calls  # float64 takes the tensor version
+    SarSimulator({**settings, "precision": "float32"}).simulate(SCENES[:2], ["nrcs"])
+    assert bool(calls) == (native_on and native.compiler() is not None and native.enabled())
 
 
 def test_a_finer_table_comes_closer():

@@ -7,8 +7,9 @@ restructuring that claims to preserve behaviour is held to that. Elsewhere float
 kernels may round differently, so the statistics are compared to float32 precision instead.
 
 The record is of the tensor operations (``sim.native=false``): by default velocity bunching's C
-kernel (``wakeml.physics.bunching_native``) adds its deposits in another order, and the speckle's
-(``wakeml.physics.speckle_native``) reads its draws from other tables, so the default's layers are
+kernel (``wakeml.physics.bunching_native``) adds its deposits in another order, the speckle's
+(``wakeml.physics.speckle_native``) reads its draws from other tables and the facet table's
+(``wakeml.physics.facet_table_native``) takes its own exponential, so the default's layers are
 held to the record's statistics at float32 precision on every machine.
 
 Record again (only after a change that is meant to alter the numbers) with::

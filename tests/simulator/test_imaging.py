@@ -1,5 +1,5 @@
-"""sim.native: velocity bunching and the speckle by their C kernels give the tensor operations' layers
-to float rounding."""
+"""sim.native: velocity bunching, the speckle and the facet table's reads by their C kernels give the
+tensor operations' layers to float rounding."""
 
 import pytest
 import torch
@@ -9,7 +9,7 @@ from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, 
 from wakeml import SarSimulator, native
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
-from wakeml.physics import bunching_native, speckle_native
+from wakeml.physics import bunching_native, facet_table_native, speckle_native
 
 NO_BUNCHING = {**SMALL_SIM, "radar": {"velocity_bunching": False}}
 
@@ -18,7 +18,8 @@ NO_BUNCHING = {**SMALL_SIM, "radar": {"velocity_bunching": False}}
 def test_the_c_kernels_layers_equal_the_tensor_ones_within_the_float32_tolerance(compile):
     # Where a compiler works the kernel must be built, or this compares the tensors with themselves.
     built = native.compiler() is not None and native.enabled()
-    assert bunching_native.kernel_available() == built and speckle_native.kernel_available() == built
+    kernels = (bunching_native, speckle_native, facet_table_native)
+    assert all(kernel.kernel_available() == built for kernel in kernels)
     tensors = SarSimulator({**SMALL_SIM, "compile": compile, "native": False}).simulate(SCENES)
     kernel = SarSimulator({**SMALL_SIM, "compile": compile, "native": True}).simulate(SCENES)
     for name, reference in tensors.items():
@@ -64,9 +65,11 @@ def test_sim_native_chooses_who_draws_the_speckle(monkeypatch, native, compile):
 
 
 def test_the_speckle_kernel_changes_a_noisy_pixel_by_float32_rounding_at_most():
-    # With bunching off, the speckle's draws are all that sim.native changes.
-    tensors = SarSimulator({**NO_BUNCHING, "native": False}).simulate(SCENES)
-    kernel = SarSimulator({**NO_BUNCHING, "native": True}).simulate(SCENES)
+    # With bunching off and every facet evaluated (no table to read), the speckle's draws are all
+    # that sim.native changes.
+    settings = {**NO_BUNCHING, "facet_table": 0}
+    tensors = SarSimulator({**settings, "native": False}).simulate(SCENES)
+    kernel = SarSimulator({**settings, "native": True}).simulate(SCENES)
     assert torch.equal(kernel["intensity"], tensors["intensity"])
     noisy, reference = kernel["noisy_intensity"], tensors["noisy_intensity"]
     # A factor or the noise rounded to its float32 neighbour, and the sum rounded after them.

@@ -1,5 +1,5 @@
-/* The facet NRCS read off its table (R6-R8, R16, docs/physics.md §3; wakeml/physics/facet_table.py,
- * nrcs_from_table), in one pass over the image.
+/* The facet NRCS read off its table (R6-R8, R16, docs/physics.md §4.2-4.3 and §3.8;
+ * wakeml/physics/facet_table.py, nrcs_from_table), in one pass over the image.
  *
  * Per pixel: the slopes' places on the table's nodes, a bilinear read of each channel's
  * logarithm, its exponential, then the turbulent wake's damping d, the breaking zones' share q
@@ -7,26 +7,32 @@
  *
  *   b = exp(T_0) (1 - d),  sigma = lerp(b, exp(T_1), q (1 - d)),  sigma *= max(1 + h, 0).
  *
- * The places and the read are the tensor version's arithmetic in its order (addcmul's, then
- * grid_sample's vectorised CPU kernel's, bilinear, border padding, align_corners: bitwise its
- * values, tested), and so is the mixing; the exponential is this file's (a degree-7 polynomial on [-ln2/2, ln2/2] and a power of two in two
- * halves, so that results down to the subnormals come out), within two units in the last place
- * of the C library's. Everything is single precision, built with -ffp-contract=off (no
- * multiply-add). An index is clamped onto the table before it is read, so no slope (infinite,
- * NaN) reads outside it. The loop has no branch, and where the processor gathers it is
- * vectorised: a third of the time of the tensor version's passes at the fast preset.
+ * The places, the read and the mixing are the tensor version's arithmetic in its order
+ * (addcmul's, then grid_sample's vectorised CPU kernel's: bilinear, border padding,
+ * align_corners; then torch.lerp's), with fused multiply-adds where torch's vectorised kernels
+ * have them: the read then equals grid_sample's bit for bit (as measured on an AMD EPYC of x86
+ * family 26), and is within float rounding of it elsewhere. The exponential is this file's: a
+ * degree-7 polynomial on [-ln2/2, ln2/2] and a power of two in two halves, so that results down
+ * to the subnormals come out, within two units in the last place (tested). Everything is
+ * single precision, built with -ffp-contract=off (no other multiply-add). An index is clamped
+ * onto the table before it is read, so no slope (infinite, NaN) reads outside it; a NaN in a
+ * table, the damping or the modulation gives a NaN, as it does in the tensor version. The loop
+ * has no branch, and where the processor gathers it is vectorised.
  *
  * The caller (wakeml/physics/facet_table_native.py) passes contiguous arrays: the slopes
  * (images, pixels), the tables (images, channels, nodes, nodes) with channels 1 or 2 (the
  * second, r sigma_wb, only with zones), the places' offset and scale per image and axis
  * (images, 4: x offset, x scale, y offset, y scale), hydrodynamic and damping (images, pixels)
  * or null, zones' q (images) or null. Returns 0, or 3 where channels is not 1 with no zones
- * and 2 with them, or nodes is below 2.
+ * and 2 with them, or nodes is not within [2, MAX_NODES].
  */
 #include <stdint.h>
 #include <string.h>
 
-static inline float from_bits(int32_t bits) {
+/* The flat indices of a table's nodes are 32-bit (gathers of 16 at once). */
+#define MAX_NODES 46340
+
+static inline float from_bits(uint32_t bits) {
     float x;
     memcpy(&x, &bits, sizeof x);
     return x;
@@ -34,12 +40,13 @@ static inline float from_bits(int32_t bits) {
 
 /* e^x for single precision: x = k ln2 + r, e^r by Horner, 2^k as two powers of two. */
 static inline float exp_f32(float x) {
-    x = x > 89.0f ? 89.0f : x; /* past e^88.72 it is infinite either way */
-    x = x < -104.0f ? -104.0f : x; /* below e^-103.3 it is zero either way */
+    /* Held to [-104, 89] for k (also a NaN, so that k is a whole number in [-150, 128]): past
+     * e^88.72 the result is infinite and below e^-103.98 zero either way. */
+    const float held = x > -104.0f ? (x < 89.0f ? x : 89.0f) : -104.0f;
     /* Adding and taking away 1.5 2^23 rounds to the nearest integer (ties to even). */
-    const float k = (x * 1.44269504088896341f + 12582912.0f) - 12582912.0f;
-    /* ln2 in two parts, the first with few bits, so that k times it is exact. */
-    const float r = (x - k * 0.693145751953125f) - k * 1.428606765330187045e-06f;
+    const float k = (held * 1.44269504088896341f + 12582912.0f) - 12582912.0f;
+    /* ln2 in two parts (Cody and Waite's), the first with few bits, so that k times it is exact. */
+    const float r = (held - k * 0.693145751953125f) - k * 1.428606765330187045e-06f;
     float p = 1.0f / 5040.0f;
     p = p * r + 1.0f / 720.0f;
     p = p * r + 1.0f / 120.0f;
@@ -48,8 +55,9 @@ static inline float exp_f32(float x) {
     p = p * r + 0.5f;
     p = p * r + 1.0f;
     p = p * r + 1.0f;
-    const int32_t whole = (int32_t)k, half = whole >> 1;
-    return p * from_bits((half + 127) << 23) * from_bits((whole - half + 127) << 23);
+    const int32_t whole = (int32_t)k, half = whole / 2;
+    const float value = p * from_bits((uint32_t)(half + 127) << 23) * from_bits((uint32_t)(whole - half + 127) << 23);
+    return x == x ? value : x;
 }
 
 /* a b + c as torch's vectorised CPU kernels have it: fused where the processor multiplies and adds
@@ -104,8 +112,8 @@ static inline void read_image(const float *restrict sx, const float *restrict sy
         if (with_zones) {
             const float zone = exp_f32(bilinear(breaking, at, row, nw, ne, sw, se));
             const float weight = with_damping ? q * keep : q;
-            /* torch.lerp's vectorised form, exact at either end: from the nearer one. */
-            /* Both forms' terms worked out before the choice, so that it is a select, not a branch. */
+            /* torch.lerp's vectorised form, exact at either end: from the nearer one, both forms'
+             * terms worked out before the choice, so that it is a select, not a branch. */
             const float from_end = weight - 1.0f;
             const int near_start = with_zones == 1 ? __builtin_fabsf(weight) < 0.5f : with_zones == 2;
             const float coefficient = near_start ? weight : from_end, base = near_start ? sigma : zone;
@@ -125,7 +133,7 @@ int wakeml_facet_table_f32(const float *restrict slope_x, const float *restrict 
                            const float *restrict axes, const float *restrict hydro,
                            const float *restrict damping, const float *restrict zones,
                            float *restrict out) {
-    if (channels != (zones ? 2 : 1) || nodes < 2) return 3;
+    if (channels != (zones ? 2 : 1) || nodes < 2 || nodes > MAX_NODES) return 3;
     for (int64_t image = 0; image < images; ++image) {
         const int64_t first = image * pixels;
         const float *sx = slope_x + first, *sy = slope_y + first;

@@ -12,8 +12,14 @@ from torch.nn import functional
 
 
 def table_places(low: Tensor, span: Tensor) -> tuple[Tensor, Tensor]:
-    """(offset, scale) with which offset + s scale puts a slope s on [-1, 1] across the nodes
-    spanning [low, low + span]: grid_sample's coordinates."""
+    """Where a slope lies across the nodes, as ``grid_sample`` takes it.
+
+    Args:
+        low, span: the lowest slope of the nodes and their span (B, 1, 1).
+
+    Returns:
+        (offset, scale) with which offset + s scale puts a slope s on [-1, 1] across the nodes.
+    """
     scale = 2.0 / span
     return -1.0 - low * scale, scale
 

@@ -5,10 +5,11 @@
 damping, the breaking zones and the hydrodynamic modulation: some six passes over the
 margin-extended grid, whose planes are out of the core's cache by the time they are read. The
 kernel does all of it per pixel in one pass. Its places and its bilinear read are
-``grid_sample``'s arithmetic in its order, and so is the mixing; its exponential is its own,
-within two units in the last place of torch's, so the two agree to float32 rounding (tested:
-within 1e-6 relative). At ``fast`` on one thread of an AMD EPYC of x86 family 26, 0.35 against
-0.7-0.9 ms a scene, measured side by side (docs/simulator.md, "The radar's return").
+``addcmul``'s and ``grid_sample``'s arithmetic in their order, and so is the mixing; its
+exponential is its own, within two units in the last place, so the two agree to float32
+rounding (tested: within 1e-6 relative). On one thread of an AMD EPYC of x86 family 26, side by
+side: 0.50 against 0.83 ms on ``fast``'s 400 x 320 margin-extended grid with the breaking zones
+and the modulation, 1.24 against 2.14 ms on ``standard``'s 640 x 512 (docs/simulator.md, "NRCS").
 
 The kernel is a ``torch.library`` operator, so a compiled caller keeps it in its graph, and its
 gradient is the tensor version's, recomputed in the backward pass. It takes float32 CPU tensors
@@ -29,6 +30,10 @@ from wakeml import native
 from wakeml.physics.facet_table import nrcs_from_table, table_places
 
 _DONE = 0
+
+MAX_NODES = 46340
+"""The most nodes per axis the kernel takes: its flat indices into a table are 32-bit (gathers of
+16 at once); ``sim.facet_table`` stops at 4096."""
 
 SELF_TEST_RTOL = 1e-6
 """How far (relative) the built kernel may be from the tensor version in its self-test: float32
@@ -77,7 +82,9 @@ def _example(images: int, rows: int, columns: int, nodes: int, seed: int) -> dic
         "low_y": low_y,
         "span_y": span_y,
         "hydrodynamic": normal(images, rows, columns, scale=0.6),  # some below -1: clamped
-        "zones": torch.rand(images, 2, 1, generator=generator),
+        # Shares below 1/2 in even images, above in odd ones: torch.lerp's two forms.
+        "zones": 0.5 * torch.rand(images, 2, 1, generator=generator)
+        + 0.5 * (torch.arange(images) % 2).reshape(images, 1, 1),
         "bragg_damping": torch.rand(images, rows, columns, generator=generator),
     }
 
@@ -121,6 +128,7 @@ def _run(
     zones: Tensor | None = None,
     bragg_damping: Tensor | None = None,
 ) -> tuple[int, Tensor]:
+    """The kernel's status and output for ``nrcs_from_table``'s arguments (float32, on the CPU)."""
     images = slope_x.shape[0]
     (offset_x, scale_x), (offset_y, scale_y) = table_places(low_x, span_x), table_places(low_y, span_y)
     places = torch.stack([offset_x, scale_x, offset_y, scale_y], 1).reshape(images, 4).contiguous()
@@ -174,6 +182,7 @@ def _check(
     zones: Tensor | None,
     bragg_damping: Tensor | None,
 ) -> None:
+    """Raise a ValueError naming the argument whose shape does not fit the slopes'."""
     if slope_x.dim() != 3 or slope_y.shape != slope_x.shape:
         raise ValueError(
             "the facet table is read at (B, rows, n) slopes of one shape, got "
@@ -190,8 +199,8 @@ def _check(
             f"the facet table is (B, C, N, N) with C = {channels} {'with' if zones is not None else 'without'} "
             f"breaking zones, got {tuple(log_table.shape)} for {images} images"
         )
-    if log_table.shape[-1] < 2:
-        raise ValueError(f"the facet table needs 2 nodes or more per axis, got {log_table.shape[-1]}")
+    if not 2 <= log_table.shape[-1] <= MAX_NODES:
+        raise ValueError(f"the facet table takes 2 to {MAX_NODES} nodes per axis, got {log_table.shape[-1]}")
     for name, extent in zip(("low_x", "span_x", "low_y", "span_y"), extents, strict=True):
         if extent.shape != (images, 1, 1):
             raise ValueError(f"the facet table's {name} is (B, 1, 1), got {tuple(extent.shape)}")
@@ -257,6 +266,7 @@ def _native_nrcs_from_table_shape(
 
 
 def _keep_inputs(ctx: Any, inputs: tuple[Any, ...], output: Tensor) -> None:
+    """Save the tensors given (None are not saved) and which were given."""
     ctx.given = tuple(t is not None for t in inputs)
     ctx.save_for_backward(*(t for t in inputs if t is not None))
 
@@ -281,4 +291,4 @@ def _gradients(ctx: Any, grad: Tensor) -> tuple[Tensor | None, ...]:
 native_nrcs_from_table.register_autograd(_gradients, setup_context=_keep_inputs)
 
 
-__all__ = ["SELF_TEST_RTOL", "applies", "kernel_available", "native_nrcs_from_table"]
+__all__ = ["MAX_NODES", "SELF_TEST_RTOL", "applies", "kernel_available", "native_nrcs_from_table"]

@@ -77,6 +77,9 @@ class Backscatter:
         self._pixels = fused(self._facet_pixels, config.compile)
         self._tables = fused(self._facet_tables, config.compile)
         self.native = config.native
+        if self.native and self.facet_table and self.dtype == torch.float32 and device.type == "cpu":
+            # Built (or loaded) and checked now, not inside the first scene's timings.
+            facet_table_native.kernel_available()
         self._table_reads = fused(nrcs_from_table, config.compile)
 
     def __call__(

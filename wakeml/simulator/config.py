@@ -273,8 +273,8 @@ class SimConfig:
             compiler): bunching in 0.4 times the time of its tensor operations on one thread,
             the speckle and thermal noise of float32 scenes in about 0.3 times the time of their
             eager arithmetic (``wakeml.physics.speckle_native``), and the facet NRCS of float32
-            scenes read off its table and mixed in about 0.8 times
-            (``wakeml.physics.facet_table_native``); false, or where no compiler built them, the
+            scenes read off its table and mixed in about 0.6 times the time of its tensor
+            operations (``wakeml.physics.facet_table_native``); false, or where no compiler built them, the
             tensor operations run. The two agree to float rounding. The median filter has its
             own switch, ``sim.components.median.native``.
         reuse_memory: keep freed memory in the process's heap for reuse rather than return it
