@@ -9,7 +9,7 @@ operations make twenty passes over the grid and four scatters ("Imaging"), and t
 draws (``wakeml.physics.speckle_native``) read each uniform's quantile off its bits in one loop,
 where the tensor version takes a logarithm, an exponential and some fifteen passes, and the
 facet NRCS (``wakeml.physics.facet_table_native``) is read off its table and mixed in one pass
-where the tensor version makes six. Such a
+where the tensor version makes some six. Such a
 kernel is a C file in this package, with no dependency but the C library.
 
 ``library(name)`` compiles ``name.c`` once per machine into a shared library and loads it
