@@ -43,20 +43,9 @@ rounding of a few operations, the exponential's included (its tests hold it to 1
 @functools.cache
 def _kernels() -> dict[torch.dtype, Callable[..., int]] | None:
     pointer, count = ctypes.c_void_p, ctypes.c_int64
-    argtypes = [
-        pointer,
-        pointer,
-        count,
-        count,
-        pointer,
-        count,
-        count,
-        pointer,
-        pointer,
-        pointer,
-        pointer,
-        pointer,
-    ]
+    # The slopes, images, pixels, tables, channels, nodes, then the places, the three optional
+    # terms and the output.
+    argtypes = [pointer, pointer, count, count, pointer, count, count, *[pointer] * 5]
     signatures = {torch.float32: ("wakeml_facet_table_f32", argtypes)}
     return native.checked_functions("facet_table", signatures, _self_test, "the facet table's C kernel")
 
