@@ -64,6 +64,22 @@ def test_opposed_sum_is_d_of_phi_plus_d_of_phi_plus_pi(model):
     assert torch.allclose(spreading.opposed_sum(model, phi, k, k_peak, wind), expected, rtol=1e-12)
 
 
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_elfouhailys_opposed_sum_shares_its_ratio_and_gives_the_same_values(dtype):
+    phi = torch.linspace(-7.0, 7.0, 101, dtype=dtype)
+    k = torch.logspace(-2.0, 3.0, 101, dtype=dtype)
+    k_peak, wind = torch.tensor(0.3, dtype=dtype), torch.tensor(7.0, dtype=dtype)
+    model = spreading.ElfouhailySpreading()
+    expected = model(phi, k, k_peak, wind) + model(phi + math.pi, k, k_peak, wind)
+    assert torch.equal(spreading.opposed_sum(model, phi, k, k_peak, wind), expected)
+
+    class Narrower(spreading.ElfouhailySpreading):  # a plugin's own model: called as it is
+        def __call__(self, phi, k, k_peak, wind_speed):
+            return 2.0 * super().__call__(phi, k, k_peak, wind_speed)
+
+    assert torch.equal(spreading.opposed_sum(Narrower(), phi, k, k_peak, wind), 2.0 * expected)
+
+
 def test_elfouhaily_spreading_is_normalised_and_broad_at_bragg_scales():
     k_peak, wind = torch.tensor(0.5, dtype=torch.float64), torch.tensor(6.0, dtype=torch.float64)
     model = spreading.ElfouhailySpreading()

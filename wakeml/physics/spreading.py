@@ -67,7 +67,14 @@ def elfouhaily_spreading(phi: Tensor, delta: Tensor) -> Tensor:
 
 
 def opposed_sum(spreading: Spreading, phi: Tensor, k: Tensor, k_peak: Tensor, wind_speed: Tensor) -> Tensor:
-    """D(phi) + D(phi + pi): the spreading Bragg scattering sees (R4), for any spreading model."""
+    """D(phi) + D(phi + pi): the spreading Bragg scattering sees (R4), for any spreading model.
+
+    Elfouhaily's ratio Delta (the default's) depends on k alone, so it is worked out once for both
+    directions: the same values, some twenty operations fewer a call.
+    """
+    if type(spreading) is ElfouhailySpreading:
+        delta = elfouhaily_spreading_ratio(k, k_peak, wind_speed)
+        return elfouhaily_spreading(phi, delta) + elfouhaily_spreading(phi + math.pi, delta)
     return spreading(phi, k, k_peak, wind_speed) + spreading(phi + math.pi, k, k_peak, wind_speed)
 
 
