@@ -9,7 +9,8 @@ kernels may round differently, so the statistics are compared to float32 precisi
 The record is of the tensor operations (``sim.native=false``): by default velocity bunching's C
 kernel (``wakeml.physics.bunching_native``) adds its deposits in another order, the speckle's
 (``wakeml.physics.speckle_native``) reads its draws from other tables and the facet table's
-(``wakeml.physics.facet_table_native``) takes its own exponential, so the default's layers are
+(``wakeml.physics.facet_table_native``) takes its own exponential (and the resize's,
+``wakeml.physics.resize_native``, adds the sparse products' terms in its own build), so the default's layers are
 held to the record's statistics at float32 precision on every machine.
 
 Record again (only after a change that is meant to alter the numbers) with::
@@ -28,7 +29,7 @@ import pytest
 import torch
 
 from wakeml import LAYERS, Scene, SimConfig, native
-from wakeml.physics import bunching_native, facet_table_native, speckle_native
+from wakeml.physics import bunching_native, facet_table_native, resize_native, speckle_native
 from wakeml.simulator import SarSimulator
 
 RECORD = Path(__file__).parent / "golden" / "layers.json"
@@ -103,7 +104,7 @@ def test_golden_layers_are_unchanged(layers):
 
 def test_the_default_c_kernel_gives_the_golden_layers_to_float32_precision():
     built = native.compiler() is not None and native.enabled()
-    kernels = (bunching_native, speckle_native, facet_table_native)
+    kernels = (bunching_native, speckle_native, facet_table_native, resize_native)
     assert all(kernel.kernel_available() == built for kernel in kernels)
     _compare(_layers(native=True), json.loads(RECORD.read_text()), bitwise=False)
 

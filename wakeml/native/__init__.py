@@ -7,9 +7,11 @@ torch nor inductor does (docs/simulator.md, "Speckle and denoising"), velocity b
 (``wakeml.physics.bunching``) works out and deposits one row of cells at a time where tensor
 operations make twenty passes over the grid and four scatters ("Imaging"), and the speckle's
 draws (``wakeml.physics.speckle_native``) read each uniform's quantile off its bits in one loop,
-where the tensor version takes a logarithm, an exponential and some fifteen passes, and the
+where the tensor version takes a logarithm, an exponential and some fifteen passes, the
 facet NRCS (``wakeml.physics.facet_table_native``) is read off its table and mixed in one pass
-where the tensor version makes some six. Such a
+where the tensor version makes some six, and the resize to the output grid
+(``wakeml.physics.resize_native``) makes its two sparse products and the transposes between
+them in the core's cache where torch makes some ten calls an image. Such a
 kernel is a C file in this package, with no dependency but the C library.
 
 ``library(name)`` compiles ``name.c`` once per machine into a shared library and loads it
@@ -25,8 +27,9 @@ Where no compiler works (or it takes over ``COMPILE_TIMEOUT_S``), ``library`` re
 with one warning per kernel, and under ``WAKEML_NATIVE=0`` silently; the callers then run
 their torch kernels, which give the same values (the median's) or the same to float rounding
 (velocity bunching's, whose deposits add in another order, the speckle's, whose tables
-agree with the tensor version's within about 1e-9, and the facet table's, whose exponential
-is its own).
+agree with the tensor version's within about 1e-9, the facet table's, whose exponential
+is its own, and the resize's, which adds the same terms in the same order, but in its own
+build).
 
 Environment:
     WAKEML_NATIVE: ``0`` turns the C kernels off.

@@ -31,7 +31,8 @@ def resize_images(images: Tensor, size: int) -> Tensor:
 
     The weights are those of ``torch.nn.functional.interpolate``; on the CPU they are applied
     as two sparse products (each output row and column is a few taps), which takes under half
-    the time of interpolate's kernel and equals it to float rounding (tested).
+    the time of interpolate's kernel and equals it to float rounding (tested). The simulator
+    runs the same sums by a C kernel under ``sim.native`` (``wakeml.physics.resize_native``).
     """
     if images.shape[-1] == size and images.shape[-2] == size:
         return images

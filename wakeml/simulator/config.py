@@ -268,13 +268,15 @@ class SimConfig:
             (cached on disk across processes), then about 0.9 of the eager time at ``fast``
             and ``standard`` and about half at ``reference`` (one thread, README's cost table). Off,
             every stage runs eagerly; the two agree to float rounding.
-        native: run velocity bunching, the speckle's draws and the facet table's reads by
-            their C kernels (``wakeml.native``, built on first use with the machine's C
-            compiler): bunching in 0.4 times the time of its tensor operations on one thread,
-            the speckle and thermal noise of float32 scenes in about 0.3 times the time of their
-            eager arithmetic (``wakeml.physics.speckle_native``), and the facet NRCS of float32
-            scenes read off its table and mixed in about 0.6 times the time of its tensor
-            operations (``wakeml.physics.facet_table_native``); false, or where no compiler built them, the
+        native: run velocity bunching, the speckle's draws, the facet table's reads and the
+            resize to the output by their C kernels (``wakeml.native``, built on first use with
+            the machine's C compiler): bunching in 0.4 times the time of its tensor operations on
+            one thread, the speckle and thermal noise of float32 scenes in about 0.3 times the
+            time of their eager arithmetic (``wakeml.physics.speckle_native``), the facet NRCS of
+            float32 scenes read off its table and mixed in about 0.6 times the time of its tensor
+            operations (``wakeml.physics.facet_table_native``), and each image resized in about
+            0.65 times the time of its sparse products (``wakeml.physics.resize_native``, float32
+            and float64); false, or where no compiler built them, the
             tensor operations run. The two agree to float rounding. The median filter has its
             own switch, ``sim.components.median.native``.
         reuse_memory: keep freed memory in the process's heap for reuse rather than return it

@@ -18,7 +18,7 @@ import torch
 from torch import Tensor
 
 from wakeml import plugins
-from wakeml.physics import speckle_native
+from wakeml.physics import resize_native, speckle_native
 from wakeml.physics.kelvin import Hull
 from wakeml.physics.resolution import resize_images
 from wakeml.physics.speckle import (
@@ -181,6 +181,9 @@ class SarSimulator:
         components = (self.speckle, self.denoiser, spectrum, spreading, bragg_spectrum, bragg_spreading)
         self._thread_safe = all(plugins.is_own(c) for c in components)
         self._build_speckle_tables()
+        if self.config.native and self.device.type == "cpu":
+            # Built (or loaded) and checked now, not inside the first scene's timings.
+            resize_native.kernel_available()
 
     def _build_speckle_tables(self) -> None:
         """Build the binade tables the speckle's C kernel will read (about a second for a K law,
@@ -418,7 +421,7 @@ class SarSimulator:
             )
         on_noise_grid, reference = self._imaging(run.nrcs, run.sea, run.beta, wake_elevation, echo)
         if run.plan.keeps("intensity"):
-            run.layers["intensity"] = resize_images(on_noise_grid, self.config.output_size)
+            run.layers["intensity"] = self._output_sized(on_noise_grid)
         run.noise_grid["intensity"] = on_noise_grid
         run.layers["reference_nrcs"] = reference
 
@@ -447,7 +450,7 @@ class SarSimulator:
                 noisy = noisy + thermal_noise(tuple(intensity.shape), mean, looks, generators)
         run.noise_grid["noisy_intensity"] = noisy
         if run.plan.keeps("noisy_intensity"):
-            run.layers["noisy_intensity"] = resize_images(noisy, self.config.output_size)
+            run.layers["noisy_intensity"] = self._output_sized(noisy)
 
     def _builtin_inversions(self) -> tuple[Inversion, ...] | None:
         """The speckle model's draws where it is a ``KSpeckle`` or ``GammaSpeckle`` itself (not a
@@ -494,7 +497,15 @@ class SarSimulator:
     def _run_denoise(self, run: _Run) -> None:
         noisy = run.noise_grid["noisy_intensity"]
         denoised = scene_by_scene(self._denoise, noisy.shape[0], noisy, self.speckle.statistics)
-        run.layers["denoised_intensity"] = resize_images(denoised, self.config.output_size)
+        run.layers["denoised_intensity"] = self._output_sized(denoised)
+
+    def _output_sized(self, images: Tensor) -> Tensor:
+        """(B, H, W) images on the noise grid resized to the output's pixels (``resize_images``), by
+        its C kernel under ``sim.native`` (``wakeml.physics.resize_native``)."""
+        size = self.config.output_size
+        if tuple(images.shape[1:]) != (size, size) and self.config.native and resize_native.applies(images):
+            return resize_native.native_resize(images, size)
+        return resize_images(images, size)
 
     def _run_normalise(self, run: _Run) -> None:
         run.layers.update(normalise(run.layers, run.plan.outputs))
