@@ -238,14 +238,17 @@ def test_a_quantile_table_is_copied_to_another_device_once():
     assert draws.shape == (3, 4) and draws.device.type == "meta"
 
 
-def test_draw_uniforms_are_the_numbers_the_eager_samplers_take_in_their_order():
+@pytest.mark.parametrize("native", [False, True], ids=["torch", "c_kernel"])
+def test_draw_uniforms_are_the_numbers_the_eager_samplers_take_in_their_order(native):
     generators = [torch.Generator().manual_seed(s) for s in (4, 5)]
-    drawn = speckle.draw_uniforms((6, 7), generators, 2, "cpu")
+    drawn = speckle.draw_uniforms((6, 7), generators, 2, "cpu", native)
     assert drawn.shape == (2, 2, 6, 7) and drawn.dtype == torch.float64
     for scene, seed in enumerate((4, 5)):
         generator = torch.Generator().manual_seed(seed)
         for j in range(2):
             assert torch.equal(drawn[scene, j], torch.rand((6, 7), dtype=torch.float64, generator=generator))
+        # And each scene's generator is left where the samplers leave it.
+        assert torch.equal(generators[scene].get_state(), generator.get_state())
 
 
 def test_the_out_of_place_quantile_is_the_in_place_one_to_float64_rounding():

@@ -22,7 +22,14 @@ from wakeml import plugins
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.timing import once_seconds, quickest_interleaved, quickest_seconds
 from wakeml.errors import ParameterError
-from wakeml.physics import bunching_native, facet_table_native, median_native, resize_native, speckle_native
+from wakeml.physics import (
+    bunching_native,
+    facet_table_native,
+    median_native,
+    resize_native,
+    speckle_native,
+    uniforms_native,
+)
 from wakeml.reporting.tables import Report, rows_csv, rows_markdown, write_report, write_text
 from wakeml.scene import Scene
 from wakeml.simulator import FIDELITY_PRESETS, SarSimulator, SimConfig
@@ -112,6 +119,7 @@ def bench_preset(
         or speckle_native.kernel_available()
         or (config.resolved_facet_table and facet_table_native.kernel_available())
         or resize_native.kernel_available()
+        or uniforms_native.kernel_available()
     ):
         tensor_simulator = SarSimulator({**settings, "native": False})
         timed["native_off"] = lambda: one_scene(tensor_simulator, record=False)
@@ -307,8 +315,8 @@ def simulator_lines(machine: str, presets: Rows, wakes: Rows, denoisers: Rows) -
         "(they depend on wind and incidence, not on the seed), every stage eager; every_facet_scene_ms: the "
         "same with sim.facet_table=0 (every pixel's facet evaluated, not read from the table); "
         "native_off_scene_ms: the same with sim.native=false (velocity bunching, the resize to the output "
-        "and, in float32, the speckle's draws and the facet table's reads as tensor operations, not their "
-        "C kernels); "
+        "and, in float32, the speckle's draws, their uniforms and the facet table's reads by torch, not "
+        "their C kernels); "
         "compiled_scene_ms: the "
         "same with sim.compile=true (the per-pixel work fused by torch.compile), once compile_first_call_s "
         f"(compilation included, from the on-disk cache if an earlier process filled it) is paid; "

@@ -7,7 +7,9 @@ torch nor inductor does (docs/simulator.md, "Speckle and denoising"), velocity b
 (``wakeml.physics.bunching``) works out and deposits one row of cells at a time where tensor
 operations make twenty passes over the grid and four scatters ("Imaging"), and the speckle's
 draws (``wakeml.physics.speckle_native``) read each uniform's quantile off its bits in one loop,
-where the tensor version takes a logarithm, an exponential and some fifteen passes, the
+where the tensor version takes a logarithm, an exponential and some fifteen passes, and
+their uniforms (``wakeml.physics.uniforms_native``) are torch's Mersenne Twister run in vector
+loops where torch makes one word at a time, the
 facet NRCS (``wakeml.physics.facet_table_native``) is read off its table and mixed in one pass
 where the tensor version makes some six, and the resize to the output grid
 (``wakeml.physics.resize_native``) makes its two sparse products and the transposes between
@@ -29,7 +31,7 @@ their torch kernels, which give the same values (the median's) or the same to fl
 (velocity bunching's, whose deposits add in another order, the speckle's, whose tables
 agree with the tensor version's within about 1e-9, the facet table's, whose exponential
 is its own, and the resize's, which adds the same terms in the same order, but in its own
-build).
+build), or the same numbers bit for bit (the uniforms').
 
 Environment:
     WAKEML_NATIVE: ``0`` turns the C kernels off.

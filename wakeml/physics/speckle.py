@@ -16,6 +16,7 @@ from scipy import special
 from torch import Tensor
 
 from wakeml.errors import ParameterError, check_range
+from wakeml.physics import uniforms_native
 from wakeml.plugins.contracts import NoiseStatistics
 
 
@@ -367,12 +368,24 @@ def gamma_inversion(concentration: float) -> Inversion:
 
 
 def draw_uniforms(
-    shape: tuple[int, ...], generators: Sequence[torch.Generator], count: int, device: torch.device | str
+    shape: tuple[int, ...],
+    generators: Sequence[torch.Generator],
+    count: int,
+    device: torch.device | str,
+    native: bool = False,
 ) -> Tensor:
     """(B, count, *shape) float64 uniforms, ``count`` planes per scene from its own generator in
-    turn: the numbers the eager samplers of ``count`` draws take from it, in their order."""
+    turn: the numbers the eager samplers of ``count`` draws take from it, in their order.
+
+    With ``native``, a CPU generator's planes are drawn by a C kernel (``wakeml.physics.uniforms_native``),
+    which gives torch's numbers bit for bit in about a tenth of the time.
+    """
     uniforms = torch.empty((len(generators), count, *shape), dtype=torch.float64, device=device)
     for scene, generator in zip(uniforms, generators, strict=True):
+        if native and uniforms_native.applies(scene, generator):
+            # The scene's planes in one call: the stream runs on from one plane into the next.
+            uniforms_native.uniform_(scene, generator)
+            continue
         # A plane per call, as torch.rand fills each draw's new tensor: on a GPU the numbers
         # of one call depend on how many it fills.
         for plane in scene:

@@ -272,7 +272,9 @@ class SimConfig:
             resize to the output by their C kernels (``wakeml.native``, built on first use with
             the machine's C compiler): bunching in 0.4 times the time of its tensor operations on
             one thread, the speckle and thermal noise of float32 scenes in about 0.3 times the
-            time of their eager arithmetic (``wakeml.physics.speckle_native``), the facet NRCS of
+            time of their eager arithmetic (``wakeml.physics.speckle_native``) from uniforms
+            drawn in under a tenth of torch's time, torch's numbers bit for bit
+            (``wakeml.physics.uniforms_native``), the facet NRCS of
             float32 scenes read off its table and mixed in about 0.6 times the time of its tensor
             operations (``wakeml.physics.facet_table_native``), and each image resized in about
             0.65 times the time of its sparse products (``wakeml.physics.resize_native``, float32

@@ -18,7 +18,7 @@ import torch
 from torch import Tensor
 
 from wakeml import plugins
-from wakeml.physics import resize_native, speckle_native
+from wakeml.physics import resize_native, speckle_native, uniforms_native
 from wakeml.physics.kelvin import Hull
 from wakeml.physics.resolution import resize_images
 from wakeml.physics.speckle import (
@@ -184,6 +184,7 @@ class SarSimulator:
         if self.config.native and self.device.type == "cpu":
             # Built (or loaded) and checked now, not inside the first scene's timings.
             resize_native.kernel_available()
+            uniforms_native.kernel_available()
 
     def _build_speckle_tables(self) -> None:
         """Build the binade tables the speckle's C kernel will read (about a second for a K law,
@@ -488,10 +489,13 @@ class SarSimulator:
             if inversion.table is not None:
                 # Copied to the device here, eagerly, so the compiled kernel only reads the copy.
                 inversion.table.coefficients_on(device)
-        uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), device)
+        native = self.config.native
+        uniforms = draw_uniforms(shape, speckle_generators(scenes, self.device), len(speckle), device, native)
         if mean is None:
             return speckled(intensity, uniforms, speckle)
-        noise_uniforms = draw_uniforms(shape, noise_generators(scenes, self.device), len(noise), device)
+        noise_uniforms = draw_uniforms(
+            shape, noise_generators(scenes, self.device), len(noise), device, native
+        )
         return speckled(intensity, uniforms, speckle, mean, noise_uniforms, noise)
 
     def _run_denoise(self, run: _Run) -> None:
