@@ -20,7 +20,7 @@ cache_size: 64
 noise_grid: native        # native: speckle and denoiser on the 3.3 m cells' grid, then resize (the seed's); output
 sea_draws: grid          # grid: quickest; wavenumber: the same sea on every grid size (compare presets)
 compile: false            # true: torch.compile fuses the per-pixel work (seconds once per process, then faster)
-native: true              # velocity bunching and (float32 scenes) the speckle by their C kernels where a C compiler built them (wakeml/native); false: tensors
+native: true              # velocity bunching, the resize, the speckle's uniforms and (float32 scenes) the speckle and the facet table's reads by C kernels where a C compiler built them (wakeml/native); false: torch
 reuse_memory: true        # keep freed memory for reuse (glibc, process-wide): no page faults for each new temporary
 ship_echo: false          # the ship's own echo, shifted in azimuth by its line-of-sight speed (off in the seed)
 turbulent_wake: false     # Bragg waves damped in a widening band behind the hull (off in the seed)

@@ -87,14 +87,30 @@ def test_other_tensors_are_filled_by_torch():
     assert torch.equal(single, torch.empty(50).uniform_(0.0, 1.0, generator=torchs))
 
 
-def test_a_state_outside_the_generators_range_is_refused_and_nothing_written():
+@pytest.mark.parametrize(
+    ("left", "next_word"),
+    [(0, 0), (625, 0), (1, 625), (624, 624), (300, 326)],
+    ids=["left-0", "left-past-624", "next-past-624", "would-read-past-the-words", "left-and-next-apart"],
+)
+def test_a_state_torch_cannot_be_in_is_refused_and_nothing_written(left, next_word):
     kernel = uniforms_native._kernels()[torch.float64]
     state = torch.Generator().manual_seed(1).get_state()
-    state[8:12] = torch.tensor([0, 0, 0, 0], dtype=torch.uint8)  # left = 0: no generator has it
+    state[8:12] = torch.tensor(list(left.to_bytes(4, "little")), dtype=torch.uint8)
+    state[16:24] = torch.tensor(list(next_word.to_bytes(8, "little")), dtype=torch.uint8)
     out = torch.full((10,), -1.0, dtype=torch.float64)
     kept = state.clone()
     assert kernel(state.data_ptr(), out.data_ptr(), 10) == 3
     assert torch.equal(out, torch.full((10,), -1.0, dtype=torch.float64)) and torch.equal(state, kept)
+
+
+def test_every_place_torchs_generator_can_be_in_is_read():
+    kernel = uniforms_native._kernels()[torch.float64]
+    generator = torch.Generator().manual_seed(2)
+    for _ in range(700):  # one word at a time (float32 draws) through a whole twist
+        state = generator.get_state()
+        out = torch.empty(1, dtype=torch.float64)
+        assert kernel(state.data_ptr(), out.data_ptr(), 1) == 0
+        torch.rand(1, generator=generator)
 
 
 def test_a_kernel_that_draws_otherwise_or_leaves_the_state_is_not_used():

@@ -29,7 +29,7 @@ import pytest
 import torch
 
 from wakeml import LAYERS, Scene, SimConfig, native
-from wakeml.physics import bunching_native, facet_table_native, resize_native, speckle_native
+from wakeml.physics import bunching_native, facet_table_native, resize_native, speckle_native, uniforms_native
 from wakeml.simulator import SarSimulator
 
 RECORD = Path(__file__).parent / "golden" / "layers.json"
@@ -104,7 +104,7 @@ def test_golden_layers_are_unchanged(layers):
 
 def test_the_default_c_kernel_gives_the_golden_layers_to_float32_precision():
     built = native.compiler() is not None and native.enabled()
-    kernels = (bunching_native, speckle_native, facet_table_native, resize_native)
+    kernels = (bunching_native, speckle_native, facet_table_native, resize_native, uniforms_native)
     assert all(kernel.kernel_available() == built for kernel in kernels)
     _compare(_layers(native=True), json.loads(RECORD.read_text()), bitwise=False)
 

@@ -9,7 +9,7 @@ from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, 
 from wakeml import SarSimulator, native
 from wakeml.bench.metrics import relative_l2
 from wakeml.bench.stability import FLOAT32_TOLERANCE
-from wakeml.physics import bunching_native, facet_table_native, resize_native, speckle_native
+from wakeml.physics import bunching_native, facet_table_native, resize_native, speckle_native, uniforms_native
 
 NO_BUNCHING = {**SMALL_SIM, "radar": {"velocity_bunching": False}}
 
@@ -18,7 +18,7 @@ NO_BUNCHING = {**SMALL_SIM, "radar": {"velocity_bunching": False}}
 def test_the_c_kernels_layers_equal_the_tensor_ones_within_the_float32_tolerance(compile):
     # Where a compiler works the kernel must be built, or this compares the tensors with themselves.
     built = native.compiler() is not None and native.enabled()
-    kernels = (bunching_native, speckle_native, facet_table_native, resize_native)
+    kernels = (bunching_native, speckle_native, facet_table_native, resize_native, uniforms_native)
     assert all(kernel.kernel_available() == built for kernel in kernels)
     tensors = SarSimulator({**SMALL_SIM, "compile": compile, "native": False}).simulate(SCENES)
     kernel = SarSimulator({**SMALL_SIM, "compile": compile, "native": True}).simulate(SCENES)

@@ -3,7 +3,7 @@
  * torch's antialiased bicubic interpolation, given in CSR form (offsets, column indices, values).
  *
  * The tensor version makes each product a sparse matrix times a dense one, with a transposed
- * copy between them; here each image takes five passes over a few hundred kilobytes that stay in
+ * copy between them; here each image takes four passes over a few hundred kilobytes that stay in
  * the core's cache:
  *
  *   A = R X           (out_height x width): each row a weighted sum of whole rows of X;
@@ -25,7 +25,11 @@
 #include <stdint.h>
 
 #define TILE 16
-#define BLOCK_BYTES 512 /* the sums of a block of columns: 8 AVX-512 registers */
+#ifdef __AVX512F__
+#define BLOCK_BYTES 512 /* the sums of a block of columns: 8 of AVX-512's 32 registers */
+#else
+#define BLOCK_BYTES 256 /* 8 of AVX2's 16 registers, leaving room for the weights */
+#endif
 
 #define DEFINE_RESIZE(T, NAME)                                                                     \
     /* target's row i (columns values) = sum over p of weight[p] source's row index[p], a block of */ \

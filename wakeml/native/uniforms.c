@@ -14,8 +14,8 @@
  * (two words to a double), and each pair is then made its double in place.
  *
  * The caller (wakeml/physics/uniforms_native.py) passes the state's 5056 bytes, writable, and a
- * contiguous output of count doubles. Returns 0, or 3 where left or next lie outside the
- * generator's range (a state this file does not understand; nothing is written).
+ * contiguous output of count doubles. Returns 0, or 3 where left and next are no place torch's
+ * generator can be in, or would read past the state's words (nothing is written).
  */
 #include <stdint.h>
 #include <string.h>
@@ -57,7 +57,8 @@ int wakeml_uniforms_f64(uint8_t *state, double *out, int64_t count) {
     uint64_t next;
     memcpy(&left, state + LEFT_AT, sizeof left);
     memcpy(&next, state + NEXT_AT, sizeof next);
-    if (left < 1 || left > N || next > N) return 3;
+    /* torch's states: left 1 (the next draw twists), or left + next = 625 after a twist. */
+    if (left < 1 || left > N || next > N || (left > 1 && next + (uint64_t)left > N + 1)) return 3;
     uint32_t s[N];
     for (int j = 0; j < N; ++j) {
         uint64_t word;

@@ -3,18 +3,19 @@
 ``wakeml.physics.resolution.resize_images`` applies interpolate's antialiased bicubic weights as
 two sparse products per image, with a transposed copy between them and a clamp after: on
 ``fast``'s 294 x 294 noise grid, resized to 227 x 227, some ten calls into torch an image, each
-with its own output to allocate and fill. The kernel does the same sums in five passes that
+with its own output to allocate and fill. The kernel does the same sums in four passes that
 stay in the core's cache: a product, a tiled transpose, the other product and a transpose that
 clamps. Each output is the sum of the same weighted values in the same order from 0, so the two
 agree to float rounding (tested: within 1e-6 relative in float32; bit for bit on the machine that
-measured it). On one thread of an AMD EPYC of x86 family 26, side by side: 0.06 against 0.14 ms an
-image alone, and 0.3 to 0.4 ms less for a scene's three resized layers (docs/simulator.md,
-"Speckle and denoising").
+measured it). On one thread of an AMD EPYC of x86 family 26, side by side by the hour, the
+operator took 0.10-0.14 ms an image against 0.12-0.20 ms for the sparse products (0.62-0.69
+times; docs/simulator.md, "Speckle and denoising").
 
 The kernel is a ``torch.library`` operator, so a compiled caller keeps it in its graph. It takes
-float32 and float64 CPU tensors that need no gradient (the sparse products carry one); anything
-else takes the tensor version. Once built it is checked against the tensor version on small
-images, down and up, before it is used.
+float32 and float64 CPU tensors; anything else takes the tensor version. It carries no gradient:
+a caller whose images need one calls ``resize_images`` (the sparse products carry it), as the
+simulator does where ``applies`` says no. Once built it is checked against the tensor version on
+small images, down and up and past a block of its sums, before it is used.
 """
 
 import ctypes
@@ -73,7 +74,8 @@ def _self_test(kernels: dict[torch.dtype, Callable[..., int]]) -> str | None:
     image wider than tall, if anything."""
     generator = torch.Generator().manual_seed(0)
     for dtype, kernel in kernels.items():
-        for shape, size in (((2, 29, 37), 17), ((1, 9, 9), 14)):
+        # Down, up, and both passes past a block of the kernel's sums (its production loop).
+        for shape, size in (((2, 29, 37), 17), ((1, 9, 9), 14), ((1, 150, 170), 140)):
             images = torch.rand(shape, generator=generator, dtype=dtype) - 0.1
             expected = resize_images(images, size)
             status, out = _run(kernel, images, size)

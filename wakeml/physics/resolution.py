@@ -36,6 +36,8 @@ def resize_images(images: Tensor, size: int) -> Tensor:
     """
     if images.shape[-1] == size and images.shape[-2] == size:
         return images
+    if images.shape[0] == 0:
+        return images.new_empty((0, size, size))
     if images.device.type != "cpu":
         return _interpolated(images[:, None], (size, size))[:, 0].clamp_min(0.0)
     rows = resize_weights(images.shape[-2], size, images.dtype)

@@ -378,7 +378,7 @@ def draw_uniforms(
     turn: the numbers the eager samplers of ``count`` draws take from it, in their order.
 
     With ``native``, a CPU generator's planes are drawn by a C kernel (``wakeml.physics.uniforms_native``),
-    which gives torch's numbers bit for bit in about a tenth of the time.
+    which gives torch's numbers bit for bit in 0.07 times torch's time (docs/simulator.md).
     """
     uniforms = torch.empty((len(generators), count, *shape), dtype=torch.float64, device=device)
     for scene, generator in zip(uniforms, generators, strict=True):

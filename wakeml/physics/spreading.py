@@ -70,7 +70,7 @@ def opposed_sum(spreading: Spreading, phi: Tensor, k: Tensor, k_peak: Tensor, wi
     """D(phi) + D(phi + pi): the spreading Bragg scattering sees (R4), for any spreading model.
 
     Elfouhaily's ratio Delta (the default's) depends on k alone, so it is worked out once for both
-    directions: the same values, some twenty operations fewer a call.
+    directions: the same values, some thirty operations fewer a facet table.
     """
     if type(spreading) is ElfouhailySpreading:
         delta = elfouhaily_spreading_ratio(k, k_peak, wind_speed)

@@ -70,9 +70,16 @@ def _state_fits() -> bool:
     return torch.Generator().get_state().numel() == STATE_BYTES
 
 
+@torch.compiler.assume_constant_result
+def kernel_available() -> bool:
+    """Whether the C kernel is built, checked and loaded in this process (on the first call), for a
+    torch whose generator state it reads."""
+    return _state_fits() and _kernels() is not None
+
+
 def applies(out: Tensor, generator: torch.Generator) -> bool:
     """Whether the kernel can fill ``out`` from ``generator``: a contiguous float64 CPU tensor that
-    needs no gradient, a CPU generator whose state it reads, and the kernel built."""
+    needs no gradient, a CPU generator, and the kernel built."""
     return (
         generator.device.type == "cpu"
         and out.device.type == "cpu"
@@ -80,14 +87,8 @@ def applies(out: Tensor, generator: torch.Generator) -> bool:
         and out.layout == torch.strided
         and out.is_contiguous()
         and not out.requires_grad
-        and _state_fits()
-        and _kernels() is not None
+        and kernel_available()
     )
-
-
-def kernel_available() -> bool:
-    """Whether the C kernel is built, checked and loaded in this process (on the first call)."""
-    return _state_fits() and _kernels() is not None
 
 
 def uniform_(out: Tensor, generator: torch.Generator) -> Tensor:
@@ -100,9 +101,10 @@ def uniform_(out: Tensor, generator: torch.Generator) -> Tensor:
     Raises:
         ValueError: the kernel found the generator's state outside its range (status 3).
     """
-    kernels = _kernels() if applies(out, generator) else None
-    if kernels is None or out.numel() == 0:
+    if not applies(out, generator) or out.numel() == 0:
         return out.uniform_(0.0, 1.0, generator=generator)
+    kernels = _kernels()
+    assert kernels is not None  # applies() built them
     status = _draw(kernels[torch.float64], out, generator)
     if status != _DONE:
         raise ValueError(f"the uniforms' C kernel could not read the generator's state (status {status})")

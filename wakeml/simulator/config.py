@@ -273,7 +273,7 @@ class SimConfig:
             the machine's C compiler): bunching in 0.4 times the time of its tensor operations on
             one thread, the speckle and thermal noise of float32 scenes in about 0.3 times the
             time of their eager arithmetic (``wakeml.physics.speckle_native``) from uniforms
-            drawn in under a tenth of torch's time, torch's numbers bit for bit
+            drawn in 0.07 times torch's time, torch's numbers bit for bit
             (``wakeml.physics.uniforms_native``), the facet NRCS of
             float32 scenes read off its table and mixed in about 0.6 times the time of its tensor
             operations (``wakeml.physics.facet_table_native``), and each image resized in about
