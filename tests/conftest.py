@@ -3,6 +3,7 @@ run it; a C kernel made the only way through; what a forked child returns."""
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -70,6 +71,16 @@ def refuse_fallback(monkeypatch: pytest.MonkeyPatch, module: object, fallback: s
 
     assert module.kernel_available()  # type: ignore[attr-defined]
     monkeypatch.setattr(module, fallback, refuse)
+
+
+def run_at_once(work: Callable[[int], None], count: int) -> None:
+    """Run ``work(0)``, ..., ``work(count - 1)`` each in a thread of its own, all started before any
+    is joined, as a batch's scenes call a kernel at once."""
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(count)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
 
 
 def put_by_a_forked_child(target: Callable[[Any], None]) -> Any:

@@ -1,11 +1,10 @@
 import math
-import threading
 
 import numpy as np
 import pytest
 import torch
 
-from tests.conftest import put_by_a_forked_child, refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback, run_at_once
 from wakeml import native
 from wakeml.physics import bunching_native
 from wakeml.physics.bunching import azimuth_displacement, velocity_bunching
@@ -213,9 +212,5 @@ def test_threads_bunch_at_once_without_sharing_scratch(c_only):
         for _ in range(5):
             results[i] = bunching_native.native_velocity_bunching(*grids[i], SPACING)
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(grids))]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
+    run_at_once(work, len(grids))
     assert all(torch.equal(r, e) for r, e in zip(results, expected, strict=True))

@@ -1,12 +1,11 @@
 import itertools
 import math
-import threading
 
 import numpy as np
 import pytest
 import torch
 
-from tests.conftest import put_by_a_forked_child, refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback, run_at_once
 from wakeml import native
 from wakeml.physics import facet_table_native
 from wakeml.physics.facet_table import nrcs_from_table
@@ -256,9 +255,5 @@ def test_threads_read_at_once(c_only):
         for _ in range(5):
             results[i] = facet_table_native.native_nrcs_from_table(**cases[i])
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(cases))]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
+    run_at_once(work, len(cases))
     assert all(torch.equal(r, e) for r, e in zip(results, expected, strict=True))

@@ -1,11 +1,9 @@
-import threading
-
 import numpy as np
 import pytest
 import scipy.ndimage as ndimage
 import torch
 
-from tests.conftest import put_by_a_forked_child, refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback, run_at_once
 from wakeml import native
 from wakeml.physics import median_native
 from wakeml.physics.denoise import Median, median_filter, pad_image
@@ -211,9 +209,5 @@ def test_threads_filtering_at_once_keep_their_own_scratch_rows():
         for _ in range(20):
             results[i] = median_filter(images[i], 5)
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
+    run_at_once(work, 4)
     assert all(torch.equal(results[i], expected[i]) for i in range(4))

@@ -1,10 +1,8 @@
-import threading
-
 import numpy as np
 import pytest
 import torch
 
-from tests.conftest import put_by_a_forked_child, refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback, run_at_once
 from wakeml import native
 from wakeml.physics import resize_native
 from wakeml.physics.resolution import resize_images
@@ -169,9 +167,5 @@ def test_threads_resize_at_once(c_only):
         for _ in range(5):
             results[i] = resize_native.native_resize(cases[i], 150)
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(cases))]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
+    run_at_once(work, len(cases))
     assert all(torch.equal(r, e) for r, e in zip(results, expected, strict=True))

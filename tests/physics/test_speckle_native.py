@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from tests.conftest import put_by_a_forked_child, refuse_fallback
+from tests.conftest import put_by_a_forked_child, refuse_fallback, run_at_once
 from wakeml import native
 from wakeml.physics import speckle, speckle_native
 from wakeml.physics.binade_quantile import quantile_by_binades
@@ -250,11 +250,7 @@ def test_threads_draw_at_once(c_only):
         for _ in range(5):
             results[i] = draw(i)
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(len(inputs))]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
+    run_at_once(work, len(inputs))
     assert all(torch.equal(r, e) for r, e in zip(results, expected, strict=True))
 
 

@@ -1,11 +1,10 @@
 import ctypes
-import threading
 
 import numpy as np
 import pytest
 import torch
 
-from tests.conftest import SMALL_SIM, put_by_a_forked_child
+from tests.conftest import SMALL_SIM, put_by_a_forked_child, run_at_once
 from tests.simulator.test_golden import SCENES  # a ship scene and an open sea, one batch
 from wakeml import SarSimulator, native
 from wakeml.physics import uniforms_native
@@ -157,11 +156,7 @@ def test_threads_draw_at_once_from_their_own_generators():
         for _ in range(5):
             results[i] = uniforms_native.uniform_(torch.empty(20_000, dtype=torch.float64), generator)
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
-    for thread in threads:
-        thread.start()
-    for thread in threads:
-        thread.join()
+    run_at_once(work, 4)
     for i, drawn in enumerate(results):
         generator = torch.Generator().manual_seed(i)
         for _ in range(5):
